@@ -1,0 +1,3 @@
+from cohand.cli import main
+
+raise SystemExit(main())

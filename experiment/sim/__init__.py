@@ -1,0 +1,1 @@
+"""MuJoCo simulation: scene, robot, trajectories, controller and the synthetic participant."""

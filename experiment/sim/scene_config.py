@@ -1,0 +1,126 @@
+"""Where everything stands in the handover scene (DESIGN §3), in one configuration.
+
+Frames and units
+----------------
+World: origin at the robot base on the table top, z up, x from the robot towards the person,
+metres. The table top is the plane z = 0. The person sits at +x facing the robot, so the
+person frame is the world frame turned by π about z: person x_p = −x_w (forward, towards the
+robot), y_p = −y_w (to the person's left), z_p = z_w. The person's right is therefore +y_w.
+
+Places (paper Sec. IV-A):
+    A  the mug on the table, where the robot picks it up;
+    B  the button under the person's right hand (resting hand, start of the reach);
+    C  the handover point: the mug centre at the handover;
+    D  under the coffee machine, where the person puts the mug down.
+
+Interaction parameters:
+    d   horizontal distance from the sternum (torso frame origin) to the mug centre at C, m;
+        C lies straight ahead of the sternum, ``C = sternum + d * x_p`` at height `handover_z`.
+    β   yaw of the mug handle in the horizontal plane, in the person frame: β = π/2 points the
+        handle straight at the person, smaller β towards their right. The handle direction
+        (unit vector from mug centre to handle) is ``u_p = (−sin β, −cos β, 0)`` in the person
+        frame, i.e. ``u_w = (sin β, cos β, 0)`` in the world frame.
+    Δt  duration of the robot's approach from A (lifted) to C, s.
+
+The robot holds the mug from above (top grasp), so β is the gripper's yaw about the vertical.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from experiment import validation as v
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Positions (world frame, m) and sizes of everything in the scene.
+
+    Attributes:
+        robot_base: robot base origin (the world origin).
+        place_a: mug centre at the bottom of the mug when standing at A (z = 0 on the table).
+        place_b: button centre under the person's right hand.
+        place_d: where the person puts the mug (under the coffee machine), mug bottom.
+        coffee_machine: centre of the coffee machine's footprint on the table.
+        sternum: torso frame origin of the seated person (sternum).
+        head_centre: head centre of the seated person at rest.
+        chair: centre of the chair seat (on the floor side of the table edge).
+        table_size: full extents (x, y) of the table top; its centre is `table_centre`.
+        table_centre: (x, y) centre of the table top.
+        table_height: height of the table top above the floor (the floor is z = −table_height).
+        handover_z: height of the mug centre at C above the table top.
+        mug_radius: outer radius of the mug body.
+        mug_height: height of the mug body.
+        handle_reach: how far the handle sticks out beyond the mug body.
+        attention_radius: r of Eq. 4, the radius of the sphere holding mug and handle.
+        lift_height: how high the robot lifts the mug above A before the approach.
+        home_q: robot home joint configuration, rad (REFERENCE.md).
+    """
+
+    robot_base: Vec3 = (0.0, 0.0, 0.0)
+    place_a: Vec3 = (0.40, -0.35, 0.0)
+    place_b: Vec3 = (0.80, 0.22, 0.0)
+    place_d: Vec3 = (0.78, 0.48, 0.0)
+    coffee_machine: Vec3 = (0.72, 0.62, 0.0)
+    sternum: Vec3 = (1.03, 0.0, 0.25)
+    head_centre: Vec3 = (1.05, 0.0, 0.55)
+    chair: Vec3 = (1.25, 0.0, -0.30)
+    table_size: tuple[float, float] = (1.7, 1.6)
+    table_centre: tuple[float, float] = (0.45, 0.0)
+    table_height: float = 0.74
+    handover_z: float = 0.30
+    mug_radius: float = 0.04
+    mug_height: float = 0.095
+    handle_reach: float = 0.03
+    attention_radius: float = 0.07
+    lift_height: float = 0.15
+    home_q: tuple[float, ...] = (0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 4)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "mug_radius",
+            "mug_height",
+            "handle_reach",
+            "attention_radius",
+            "lift_height",
+            "table_height",
+            "handover_z",
+        ):
+            v.positive_scalar(name, getattr(self, name))
+        for name in (
+            "robot_base",
+            "place_a",
+            "place_b",
+            "place_d",
+            "coffee_machine",
+            "sternum",
+            "head_centre",
+            "chair",
+        ):
+            v.finite_array(name, getattr(self, name), shape=(3,))
+        if len(self.home_q) != 7:
+            raise ValueError(f"home_q: expected 7 joint angles, got {len(self.home_q)}")
+
+    def handover_point(self, distance: float) -> NDArray[np.float64]:
+        """C for interaction distance `distance` (m): mug centre, world frame."""
+        d = v.positive_scalar("distance", distance)
+        s = np.asarray(self.sternum, dtype=np.float64)
+        return np.array([s[0] - d, s[1], self.handover_z])
+
+    @staticmethod
+    def handle_direction(beta: float) -> NDArray[np.float64]:
+        """Unit vector from the mug centre to its handle for orientation β (rad), world frame."""
+        b = v.finite_scalar("beta", beta)
+        return np.array([math.sin(b), math.cos(b), 0.0])
+
+    @staticmethod
+    def person_to_world(vec_p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Rotate a vector from the person frame into the world frame (π about z)."""
+        p = np.asarray(vec_p, dtype=np.float64)
+        return np.array([-p[0], -p[1], p[2]])

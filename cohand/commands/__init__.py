@@ -1,0 +1,1 @@
+"""Sub-commands of the `cohand` command line; each module has `register(subparsers)`."""

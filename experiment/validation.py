@@ -15,8 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 
 def finite_scalar(name: str, value: float) -> float:
     """Return `value` as a float; it must be a real, finite number."""
-    if isinstance(value, bool):
-        raise ValueError(f"{name}: expected a number, got a bool")
+    if isinstance(value, bool | str | bytes):
+        raise ValueError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):

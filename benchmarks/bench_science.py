@@ -118,6 +118,10 @@ def main() -> None:
             f"{result.name}: {result.median_us:.1f} µs per call "
             f"(median of {result.repeats} × {result.calls_per_repeat})"
         )
+    from benchmarks.bench_policies import bench_policies
+
+    for name, micros in bench_policies():
+        print(f"{name} select + update (12 arms): {micros:.1f} µs per call")
 
 
 if __name__ == "__main__":

@@ -28,7 +28,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 from experiment import validation as v
 from experiment.actions import PARAMETERS, ActionSpace
@@ -239,6 +238,10 @@ def compare_learned_vs_other(
     if np.all(a - b == 0.0):
         statistic, p_value = 0.0, 1.0
     else:
+        # Imported here: scipy.stats pulls in threading, which `import experiment.analysis`
+        # must not (the science core stays free of thread machinery until a test is run).
+        from scipy import stats
+
         res = stats.wilcoxon(a, b, zero_method="wilcox", alternative="two-sided")
         statistic, p_value = float(res.statistic), float(res.pvalue)
     med_l = float(np.median(a))

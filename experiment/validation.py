@@ -19,6 +19,8 @@ def finite_scalar(name: str, value: float) -> float:
         raise ValueError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
     try:
         x = float(value)
+    except OverflowError:
+        raise ValueError(f"{name}: must be finite, got an integer too large for a float") from None
     except (TypeError, ValueError):
         raise ValueError(f"{name}: expected a number, got {value!r}") from None
     if not math.isfinite(x):

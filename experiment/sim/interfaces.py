@@ -58,7 +58,10 @@ class RobotTrace:
     Attributes:
         t: (M,) s since the robot's start.
         q, qd: (M, 7) joint positions (rad) and velocities (rad/s).
-        tau: (M, 7) applied joint torques, N·m (impedance + gravity compensation, as commanded).
+        tau: (M, 7) joint torques the impedance controller commands on top of the robot's own
+            gravity model (robot and the mug's load), N·m — libfranka's convention, where the robot
+            adds g(q) itself. Eq. 8 uses these: gravity work along the path would otherwise swamp
+            the speed dependence the paper's energy cost is meant to see (Sec. II-C).
         mug_pos: (M, 3) mug centre, world frame, m.
         mug_quat: (M, 4) mug orientation (w, x, y, z), world from mug.
         t_arrive: time the robot reached C (= Δt), s.

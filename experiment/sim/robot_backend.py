@@ -1,0 +1,381 @@
+"""`SimRobotBackend`: the simulated Panda executing handover trajectories at 1 kHz (DESIGN §2, §4).
+
+One trial, times in s since the robot's start (t_R0 = 0):
+
+    [0, Δt]            approach: the robot starts at A holding the mug and moves lift-then-C
+                       (two overlapping minimum-jerk submovements, `trajectory.via_trajectory`);
+    [Δt, t_release]    hold at C until the person's hand closes on the handle;
+    t_release          the gripper lets go: the mug's mass leaves the arm;
+    [t_release, t_end] return over Δt: up to the retreat pose above C, then home
+                       (t_end = t_release + Δt). The return takes as long as the approach: the
+                       paper's participants reacted to slow returns, so its speed is part of the
+                       arm's character, and its energy counts (DESIGN §3).
+
+The arm is driven by joint impedance with gravity compensation (`controller`), realised by
+MuJoCo actuators, so each segment is one open-loop `mujoco.rollout` over a precomputed
+command array: the whole 1 kHz loop runs in C. The model is robot-only (Panda, the mug as a
+payload in the hand, table; no person, no contacts). Work that does not depend on the person is
+done once per action and cached: the IK waypoints and the approach, which always starts from the
+same settled state at A, and the hold at C (it does not matter when the person will grasp; the
+cache grows as longer holds are asked for). Each trial then simulates only its return.
+
+Energy per Eqs. 8–9 is integrated from the torques the impedance law commands on top of the
+robot's gravity model (which includes the held mug's load, as a Franka does with its load set)
+and the joint velocities at every physics step. With gravity in those torques, gravity work along
+the path swamps the speed dependence: Δt = 5 s and 8 s then differ by under 0.5 %; without it the
+energy is the inertial effort (≈ ∝ 1/Δt²), as the paper's Sec. II-C means it to be.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+from numpy.typing import NDArray
+
+from experiment import validation as v
+from experiment.actions import Action
+from experiment.metrics.energy import energy as trial_energy
+from experiment.sim.controller import ImpedanceGains, actuator_command
+from experiment.sim.ik import HandoverIK, Waypoints, describe_action
+from experiment.sim.interfaces import RobotTrace
+from experiment.sim.panda import DQ_MAX, N_JOINTS
+from experiment.sim.scene import MUG_MASS, TIMESTEP, MugGrasp, build_robot_model
+from experiment.sim.scene_config import SceneConfig
+from experiment.sim.trajectory import JointTrajectory, via_trajectory
+
+Array = NDArray[np.float64]
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+# Sensor layout of the robot model (scene.robot_model_xml).
+_Q, _QD, _TAU = slice(0, 7), slice(7, 14), slice(14, 21)
+_MUG_POS, _MUG_QUAT = slice(21, 24), slice(24, 28)
+
+MAX_HOLD = 60.0  # s, the longest the robot waits at C for the person
+HOLD_CHUNK = 1.0  # s, the cached hold at C grows by at least this much at a time
+
+
+@dataclass(frozen=True)
+class ActionPlan:
+    """Everything about one action that does not depend on the person.
+
+    Attributes:
+        action: the arm.
+        waypoints: IK configurations (grasp at A, lift, handover, retreat, home), rad.
+        approach: desired joint trajectory over [0, Δt], lift then C.
+    """
+
+    action: Action
+    waypoints: Waypoints
+    approach: JointTrajectory
+
+    def return_path(
+        self, t_release: float, windows: tuple[tuple[float, float], ...]
+    ) -> JointTrajectory:
+        """Desired joint trajectory from the handover pose at `t_release` (s) back home over Δt."""
+        w = self.waypoints
+        return via_trajectory(
+            [w.handover, w.retreat, w.home], t_release, self.action.duration, windows
+        )
+
+
+@dataclass(frozen=True)
+class _Segment:
+    sensors: Array  # (N, nsensordata) at t0, t0 + dt, ..., t0 + (N − 1) dt
+    final_state: Array  # full physics state at t0 + N dt
+
+
+def _key(action: Action) -> tuple[float, float, float]:
+    return (float(action.beta), float(action.distance), float(action.duration))
+
+
+class SimRobotBackend:
+    """The simulated Panda (implements `experiment.sim.interfaces.RobotBackend`).
+
+    Args:
+        scene: the scene configuration.
+        gains: joint impedance gains (Franka's example gains if None).
+        mug_mass: the held mug's mass, kg.
+        handle_yaw_at_a: world yaw of the handle of the mug standing at A, rad.
+        ik_margin: every waypoint keeps each joint this far inside its limits, rad.
+        retreat_height: how far the hand rises above C after letting go, m.
+        approach_windows: (start, end) fractions of Δt of the lift and of the move to C.
+        return_windows: (start, end) fractions of Δt of the retreat and of the move home.
+        settle_time: how long the arm settles at A under the mug's weight before t = 0, s.
+    """
+
+    def __init__(
+        self,
+        scene: SceneConfig,
+        *,
+        gains: ImpedanceGains | None = None,
+        mug_mass: float = MUG_MASS,
+        handle_yaw_at_a: float = 0.0,
+        ik_margin: float = 0.05,
+        retreat_height: float = 0.08,
+        approach_windows: tuple[tuple[float, float], ...] = ((0.0, 0.35), (0.2, 1.0)),
+        return_windows: tuple[tuple[float, float], ...] = ((0.0, 0.3), (0.15, 1.0)),
+        settle_time: float = 1.0,
+    ) -> None:
+        if not isinstance(scene, SceneConfig):
+            raise ValueError("scene: expected a SceneConfig")
+        self.scene = scene
+        self.gains = gains if gains is not None else ImpedanceGains.franka()
+        if not isinstance(self.gains, ImpedanceGains):
+            raise ValueError("gains: expected ImpedanceGains")
+        self.mug_mass = v.nonnegative_scalar("mug_mass", mug_mass)
+        self.grasp = MugGrasp.for_scene(scene)
+        self.ik = HandoverIK(
+            scene,
+            self.grasp,
+            handle_yaw_at_a=handle_yaw_at_a,
+            margin=ik_margin,
+            retreat_height=retreat_height,
+        )
+        _check_windows("approach_windows", approach_windows)
+        _check_windows("return_windows", return_windows)
+        self.approach_windows = tuple(tuple(w) for w in approach_windows)
+        self.return_windows = tuple(tuple(w) for w in return_windows)
+        self.settle_time = v.nonnegative_scalar("settle_time", settle_time)
+        self.timestep = TIMESTEP
+        self.model_held = build_robot_model(
+            scene, self.grasp, gains=self.gains, mug_mass=self.mug_mass, holding=True
+        )
+        self.model_released = build_robot_model(
+            scene, self.grasp, gains=self.gains, mug_mass=self.mug_mass, holding=False
+        )
+        self._data = mujoco.MjData(self.model_held)
+        self._nstate = mujoco.mj_stateSize(self.model_held, _STATE)
+        self._plans: dict[tuple[float, float, float], ActionPlan] = {}
+        self._approach: dict[tuple[float, float, float], _Segment] = {}
+        self._hold: dict[tuple[float, float, float], tuple[Array, Array]] = {}
+        self._return_cmd: dict[tuple[float, float, float], Array] = {}
+        self._start_state: Array | None = None
+        self.steps_simulated = 0
+
+    # --- set-up ------------------------------------------------------------------------------
+
+    def plan(self, action: Action) -> ActionPlan:
+        """IK waypoints and the approach trajectory for `action` (cached).
+
+        Raises:
+            ValueError: naming the arm (index and parameters) if its handover pose is out of
+                reach, or its desired joint speeds exceed the Panda's limits.
+        """
+        if not isinstance(action, Action):
+            raise ValueError(f"action: expected an Action, got {type(action).__name__}")
+        key = _key(action)
+        cached = self._plans.get(key)
+        if cached is not None:
+            return cached
+        wp = self.ik.waypoints(action)
+        approach = via_trajectory(
+            [wp.grasp, wp.lift, wp.handover], 0.0, action.duration, self.approach_windows
+        )
+        plan = ActionPlan(action, wp, approach)
+        for name, traj in (
+            ("approach", approach),
+            ("return", plan.return_path(0.0, self.return_windows)),
+        ):
+            t = np.arange(0.0, traj.end_time + 0.5 * TIMESTEP, 10 * TIMESTEP)
+            _, qd, _ = traj.sample(t)
+            ratio = np.max(np.abs(qd), axis=0) / np.asarray(DQ_MAX)
+            if np.any(ratio > 1.0):
+                j = int(np.argmax(ratio))
+                raise ValueError(
+                    f"actions: {describe_action(action)}: the {name} needs joint {j + 1} at "
+                    f"{ratio[j] * DQ_MAX[j]:.2f} rad/s, above its limit {DQ_MAX[j]} rad/s"
+                )
+        self._plans[key] = plan
+        return plan
+
+    def prepare(self, actions: Iterable[Action]) -> None:
+        """Plan every action and simulate its approach once (set-up; raises as `plan`)."""
+        for action in actions:
+            self._approach_segment(self.plan(action))
+
+    # --- running -----------------------------------------------------------------------------
+
+    def run(self, action: Action, release_time: float) -> RobotTrace:
+        """The whole robot motion of one trial, releasing the mug at `release_time` (s).
+
+        `release_time` must not come before the arrival at C (Δt) and is rounded to the 1 ms
+        physics grid; the trace reports the time actually used.
+        """
+        plan = self.plan(action)
+        dt_app = float(action.duration)
+        t_rel = v.finite_scalar("release_time", release_time)
+        if t_rel < dt_app - 1e-9:
+            raise ValueError(
+                f"release_time: {t_rel} s is before the arrival at C (Δt = {dt_app} s)"
+            )
+        if t_rel > dt_app + MAX_HOLD:
+            raise ValueError(
+                f"release_time: must be within {MAX_HOLD} s of the arrival, got {t_rel}"
+            )
+        approach = self._approach_segment(plan)
+        n_app = approach.sensors.shape[0]
+        n_hold = round((t_rel - dt_app) / TIMESTEP)
+        n_ret = round(dt_app / TIMESTEP)
+        t_arrive = n_app * TIMESTEP
+        t_release = (n_app + n_hold) * TIMESTEP
+
+        parts = [approach.sensors]
+        state = approach.final_state
+        if n_hold > 0:
+            hold_sensors, hold_states = self._hold_segment(plan, n_hold)
+            parts.append(hold_sensors[:n_hold])
+            state = hold_states[n_hold - 1]
+        back = self._rollout(self.model_released, state, self._return_commands(plan, n_ret))
+        parts.append(back.sensors)
+        sensors = np.concatenate(parts, axis=0)
+
+        n = sensors.shape[0]
+        t = TIMESTEP * np.arange(n)
+        i_rel = n_app + n_hold
+        mug_pos = sensors[:, _MUG_POS].copy()
+        mug_quat = sensors[:, _MUG_QUAT].copy()
+        # After the release the mug is in the person's hand, which this model does not hold:
+        # keep it where it was let go (the person's trace carries it on).
+        mug_pos[i_rel:] = mug_pos[i_rel]
+        mug_quat[i_rel:] = mug_quat[i_rel]
+        return RobotTrace(
+            t=t,
+            q=sensors[:, _Q],
+            qd=sensors[:, _QD],
+            tau=sensors[:, _TAU],
+            mug_pos=mug_pos,
+            mug_quat=mug_quat,
+            t_arrive=t_arrive,
+            t_release=t_release,
+            t_end=float(t[-1]),
+        )
+
+    def desired(self, action: Action, trace: RobotTrace) -> tuple[Array, Array]:
+        """Desired joint positions and velocities (rad, rad/s) at the trace's sample times."""
+        plan = self.plan(action)
+        t = np.asarray(trace.t)
+        q_a, qd_a, _ = plan.approach.sample(t)
+        q_r, qd_r, _ = plan.return_path(trace.t_release, self.return_windows).sample(t)
+        after = (t >= trace.t_release - 0.5 * TIMESTEP)[:, None]
+        return np.where(after, q_r, q_a), np.where(after, qd_r, qd_a)
+
+    @staticmethod
+    def energy(trace: RobotTrace) -> float:
+        """E = ∫ Σ_j |τ_j q̇_j| dt over the whole trace (Eqs. 8–9), J."""
+        return trial_energy(trace.t, trace.tau, trace.qd)
+
+    def calibrate_e_max(self, actions: list[Action]) -> float:
+        """E_max (J): the largest energy over one run of every action, released on arrival."""
+        acts = list(actions)
+        if not acts:
+            raise ValueError("actions: needs at least one action")
+        self.prepare(acts)
+        return max(self.energy(self.run(a, float(a.duration))) for a in acts)
+
+    # --- internals ---------------------------------------------------------------------------
+
+    def _rollout(self, model: mujoco.MjModel, state: Array, controls: Array) -> _Segment:
+        sensors, states = self._rollout_states(model, state, controls)
+        return _Segment(sensors, states[-1].copy())
+
+    def _rollout_states(
+        self, model: mujoco.MjModel, state: Array, controls: Array
+    ) -> tuple[Array, Array]:
+        """One open-loop rollout: sensors before each step and the state after it."""
+        n = controls.shape[0]
+        ctrl = np.ascontiguousarray(controls, dtype=np.float64).reshape(1, n, N_JOINTS)
+        states = np.empty((1, n, self._nstate))
+        sensors = np.empty((1, n, model.nsensordata))
+        rollout.rollout(
+            [model],
+            [self._data],
+            state.reshape(1, -1),
+            ctrl,
+            nstep=n,
+            state=states,
+            sensordata=sensors,
+            skip_checks=True,
+        )
+        self.steps_simulated += n
+        return sensors[0], states[0]
+
+    def _initial_state(self) -> Array:
+        """The arm at rest at the grasp pose, settled under the mug's weight, at t = 0."""
+        if self._start_state is None:
+            q_a = self.ik.start_solutions()[0].q
+            data = self._data
+            mujoco.mj_resetData(self.model_held, data)
+            data.qpos[:] = q_a
+            mujoco.mj_forward(self.model_held, data)
+            state = np.empty(self._nstate)
+            mujoco.mj_getState(self.model_held, data, state, _STATE)
+            n = round(self.settle_time / TIMESTEP)
+            if n > 0:
+                state = self._rollout(
+                    self.model_held, state, np.broadcast_to(q_a, (n, N_JOINTS))
+                ).final_state
+            state[0] = 0.0  # the state's time entry: the approach starts at t = 0
+            self._start_state = state
+        return self._start_state
+
+    def _hold_segment(self, plan: ActionPlan, n_hold: int) -> tuple[Array, Array]:
+        """At least `n_hold` steps of holding at C after the approach: sensors (≥ n, ns) from
+        t = Δt on, and the state after each step (≥ n, nstate). The hold does not depend on
+        when the person grasps, so it is simulated once per action and extended on demand."""
+        key = _key(plan.action)
+        cached = self._hold.get(key)
+        have = 0 if cached is None else cached[0].shape[0]
+        if cached is None or have < n_hold:
+            more = max(n_hold - have, round(HOLD_CHUNK / TIMESTEP))
+            start = self._approach_segment(plan).final_state if cached is None else cached[1][-1]
+            u = np.broadcast_to(plan.waypoints.handover, (more, N_JOINTS))
+            sensors, states = self._rollout_states(self.model_held, start, u)
+            if cached is not None:
+                sensors = np.concatenate([cached[0], sensors])
+                states = np.concatenate([cached[1], states])
+            cached = (sensors, states)
+            self._hold[key] = cached
+        return cached
+
+    def _return_commands(self, plan: ActionPlan, n_ret: int) -> Array:
+        """Actuator commands of the return at t_release + k·dt, k = 0..n_ret (the last one
+        lands home). The return is the same motion whenever it starts, so it is cached."""
+        key = _key(plan.action)
+        cmd = self._return_cmd.get(key)
+        if cmd is None:
+            t = TIMESTEP * np.arange(n_ret + 1)
+            q_d, qd_d, _ = plan.return_path(0.0, self.return_windows).sample(t)
+            cmd = actuator_command(q_d, qd_d, self.gains)
+            self._return_cmd[key] = cmd
+        return cmd
+
+    def _approach_segment(self, plan: ActionPlan) -> _Segment:
+        key = _key(plan.action)
+        seg = self._approach.get(key)
+        if seg is None:
+            n = round(plan.action.duration / TIMESTEP)
+            t = TIMESTEP * np.arange(n)
+            q_d, qd_d, _ = plan.approach.sample(t)
+            seg = self._rollout(
+                self.model_held, self._initial_state(), actuator_command(q_d, qd_d, self.gains)
+            )
+            self._approach[key] = seg
+        return seg
+
+
+def _check_windows(name: str, windows: tuple[tuple[float, float], ...]) -> None:
+    if len(windows) != 2:
+        raise ValueError(f"{name}: expected two (start, end) windows")
+    for i, w in enumerate(windows):
+        if len(w) != 2:
+            raise ValueError(f"{name}[{i}]: expected (start, end) fractions")
+        a = v.unit_interval(f"{name}[{i}][0]", w[0])
+        b = v.unit_interval(f"{name}[{i}][1]", w[1])
+        if not a < b:
+            raise ValueError(f"{name}[{i}]: start {a} must be < end {b}")
+    if windows[0][0] != 0.0 or windows[1][1] != 1.0:
+        raise ValueError(f"{name}: the first window must open at 0 and the last close at 1")

@@ -1,0 +1,188 @@
+"""SimRobotBackend: timing of a trial, tracking, the held mug, energy and E_max."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from experiment.actions import Action, ActionSpace
+from experiment.metrics.energy import energy
+from experiment.sim.interfaces import RobotTrace, handover_geometry
+from experiment.sim.robot_backend import SimRobotBackend
+from experiment.sim.scene_config import SceneConfig
+
+SCENE = SceneConfig()
+SPACE = ActionSpace.paper()
+TRACKING_BOUND = 0.01  # rad: measured worst case 0.0044 rad (joint 2, Δt = 5 s, mug held)
+
+
+@pytest.fixture(scope="module")
+def backend() -> SimRobotBackend:
+    b = SimRobotBackend(SCENE)
+    b.prepare(list(SPACE))
+    return b
+
+
+@pytest.fixture(scope="module")
+def trace(backend: SimRobotBackend) -> RobotTrace:
+    # β = π/2, d = 0.30 m, Δt = 5 s; the person grasps 0.6 s after the arrival.
+    return backend.run(SPACE.action(SPACE.index_of(math.pi / 2, 0.30, 5.0)), 5.6)
+
+
+def test_trial_timing(trace: RobotTrace) -> None:
+    # Approach 5 s, hold 0.6 s, return 5 s: t_end = 5.0 + 0.6 + 5.0 = 10.6 s, sampled at 1 kHz
+    # from 0 to 10.6 inclusive: 10 601 samples.
+    assert trace.t_arrive == pytest.approx(5.0)
+    assert trace.t_release == pytest.approx(5.6)
+    assert trace.t_end == pytest.approx(10.6)
+    assert trace.t.shape == (10601,)
+    np.testing.assert_allclose(np.diff(trace.t), 0.001, atol=1e-12)
+    assert trace.t[0] == 0.0
+    for name in ("q", "qd", "tau"):
+        assert getattr(trace, name).shape == (10601, 7)
+    assert trace.mug_pos.shape == (10601, 3) and trace.mug_quat.shape == (10601, 4)
+
+
+def test_release_time_rounds_to_the_physics_grid(backend: SimRobotBackend) -> None:
+    out = backend.run(SPACE.action(0), 5.0 + 0.12345)
+    assert out.t_release == pytest.approx(5.123)
+
+
+def test_tracking_stays_close_to_the_desired_trajectory(
+    backend: SimRobotBackend, trace: RobotTrace
+) -> None:
+    action = SPACE.action(SPACE.index_of(math.pi / 2, 0.30, 5.0))
+    q_des, _ = backend.desired(action, trace)
+    assert np.max(np.abs(trace.q - q_des)) < TRACKING_BOUND
+    # It starts at the grasp at A and ends home.
+    np.testing.assert_allclose(trace.q[-1], SCENE.home_q, atol=5e-3)
+    np.testing.assert_allclose(q_des[0], backend.ik.start_solutions()[0].q, atol=1e-12)
+
+
+def test_every_paper_arm_arrives_at_c(backend: SimRobotBackend) -> None:
+    # The issue's check on the executed motion: mug within 1 cm and 3° of the handover pose.
+    for action in SPACE:
+        out = backend.run(action, action.duration + 0.3)
+        geo = handover_geometry(SCENE, action)
+        i = round(out.t_release / 0.001) - 1  # just before the release
+        assert np.linalg.norm(out.mug_pos[i] - geo.mug_centre) < 0.01, action
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, out.mug_quat[i])
+        handle = rot.reshape(3, 3)[:, 0]
+        angle = math.degrees(math.acos(np.clip(handle @ geo.handle_direction, -1.0, 1.0)))
+        assert angle < 3.0, action
+
+
+def test_mug_stays_in_the_gripper_until_release_and_is_free_after(
+    backend: SimRobotBackend, trace: RobotTrace
+) -> None:
+    i_rel = round(trace.t_release / 0.001)
+    in_hand = np.array([backend.ik.mug_pose(trace.q[i])[0] for i in range(0, i_rel, 250)])
+    np.testing.assert_allclose(trace.mug_pos[0:i_rel:250], in_hand, atol=1e-9)
+    # After the release the mug stays where it was let go while the hand goes home.
+    assert np.all(trace.mug_pos[i_rel:] == trace.mug_pos[i_rel])
+    hand_at_end = backend.ik.mug_pose(trace.q[-1])[0]
+    assert np.linalg.norm(hand_at_end - trace.mug_pos[-1]) > 0.15
+
+
+def test_energy_feels_the_mug() -> None:
+    action = SPACE.action(SPACE.index_of(math.pi / 2, 0.45, 5.0))
+    with_mug = SimRobotBackend(SCENE)
+    without = SimRobotBackend(SCENE, mug_mass=0.0)
+    e_with = with_mug.energy(with_mug.run(action, 5.0))
+    e_without = without.energy(without.run(action, 5.0))
+    assert e_with > e_without > 0.0
+
+
+def test_energy_is_eq_8_9_over_the_trace(backend: SimRobotBackend, trace: RobotTrace) -> None:
+    e = backend.energy(trace)
+    assert e > 0.0
+    # By hand: P = Σ_j |τ_j q̇_j| per sample, trapezoid in time.
+    p = np.abs(trace.tau * trace.qd).sum(axis=1)
+    assert e == pytest.approx(float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(trace.t))))
+    assert e == pytest.approx(energy(trace.t, trace.tau, trace.qd))
+
+
+def test_holding_still_costs_next_to_nothing(backend: SimRobotBackend) -> None:
+    # P = |τ q̇| vanishes while the arm rests at C, however large the holding torque.
+    action = SPACE.action(SPACE.index_of(5 * math.pi / 6, 0.45, 8.0))
+    short = backend.energy(backend.run(action, 8.0))
+    long = backend.energy(backend.run(action, 10.0))
+    assert abs(long - short) < 0.01 * short
+
+
+def test_recorded_torque_is_the_controller_effort_above_the_gravity_model(
+    backend: SimRobotBackend,
+) -> None:
+    # τ is what the impedance law commands on top of the robot's gravity model with the mug's
+    # load set (libfranka's convention: the robot adds g(q) itself). Rest to rest with gravity
+    # modelled and frictionless joints, the signed work of that torque is the change in kinetic
+    # energy, 0, while Eq. 9's ∫Σ|τ q̇| dt is not: accelerating and braking both cost energy.
+    action = SPACE.action(SPACE.index_of(math.pi / 6, 0.45, 5.0))
+    out = backend.run(action, 7.0)
+    n = round(5.0 / 0.001)
+    w = np.sum(out.tau * out.qd, axis=1)
+    signed = float(np.sum(0.5 * (w[1 : n + 1] + w[:n]) * np.diff(out.t[: n + 1])))
+    e_approach = energy(out.t[: n + 1], out.tau[: n + 1], out.qd[: n + 1])
+    assert e_approach > 0.0
+    assert abs(signed) < 0.01 * e_approach
+    # Holding the mug still at C (5.5–6.5 s) needs next to no torque above the gravity model.
+    assert np.abs(out.tau[5500:6500]).max() < 0.05
+
+
+def test_faster_costs_more() -> None:
+    # Found: with gravity (robot and mug) in the robot's own model, Eq. 9's energy is the
+    # inertial effort, ∝ 1/Δt² for the same path: Δt = 5 s costs about (8/5)² ≈ 2.6 times the
+    # energy of Δt = 8 s (measured 0.99 J vs 0.38 J at β = π/6, d = 0.30 m).
+    space = ActionSpace(durations=(3.0, 5.0, 8.0))
+    b = SimRobotBackend(SCENE)
+    for beta in space.betas:
+        for d in space.distances:
+            e = {dt: b.energy(b.run(Action(0, beta, d, dt), dt)) for dt in space.durations}
+            assert e[3.0] > e[5.0] > e[8.0] > 0.0, (beta, d, e)
+    # And the path matters: the far C (d = 0.30 m, 0.73 m from the base) costs more than the
+    # near one (d = 0.45 m, 0.58 m).
+    far = b.energy(b.run(Action(0, math.pi / 2, 0.30, 5.0), 5.0))
+    near = b.energy(b.run(Action(0, math.pi / 2, 0.45, 5.0), 5.0))
+    assert far > near
+
+
+def test_calibrate_e_max_is_the_max_over_actions(backend: SimRobotBackend) -> None:
+    actions = list(SPACE)
+    e_max = backend.calibrate_e_max(actions)
+    energies = [backend.energy(backend.run(a, a.duration)) for a in actions]
+    assert e_max == pytest.approx(max(energies))
+    assert all(e <= e_max for e in energies)
+    assert backend.calibrate_e_max(actions[:2]) == pytest.approx(max(energies[:2]))
+    with pytest.raises(ValueError, match=r"^actions:"):
+        backend.calibrate_e_max([])
+
+
+def test_runs_are_deterministic(backend: SimRobotBackend) -> None:
+    action = SPACE.action(7)
+    a = backend.run(action, 8.4)
+    b = SimRobotBackend(SCENE).run(action, 8.4)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    # The cached hold at C gives the same trial whatever was asked for before.
+    other = SimRobotBackend(SCENE)
+    other.run(action, 11.5)
+    c = other.run(action, 8.4)
+    np.testing.assert_array_equal(a.q, c.q)
+    np.testing.assert_array_equal(a.qd, c.qd)
+
+
+def test_run_validates_inputs(backend: SimRobotBackend) -> None:
+    with pytest.raises(ValueError, match=r"^release_time:"):
+        backend.run(SPACE.action(0), 4.0)  # before the arrival at Δt = 5 s
+    with pytest.raises(ValueError, match=r"^release_time:"):
+        backend.run(SPACE.action(0), math.inf)
+    with pytest.raises(ValueError, match=r"^action:"):
+        backend.run("arm 0", 5.0)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"^mug_mass:"):
+        SimRobotBackend(SCENE, mug_mass=-1.0)
+    with pytest.raises(ValueError, match=r"^approach_windows"):
+        SimRobotBackend(SCENE, approach_windows=((0.0, 0.5),))

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 from cohand import __version__
 
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("cohand.commands.simulate",)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,13 +8,19 @@ columns of `TRIAL_COLUMNS` (SI units; β in rad).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from experiment import analysis
+from experiment import validation as v
 from experiment.actions import PARAMETERS, ActionSpace
-from experiment.session import TrialResult
+from experiment.metrics import ScoringConfig
+from experiment.policies.registry import make_policy
+from experiment.protocol import ProtocolConfig
+from experiment.session import SessionEngine, TrialResult
 
 TRIAL_COLUMNS: tuple[str, ...] = (
     "policy",
@@ -73,6 +79,114 @@ class PersonResult:
     stated: dict[str, float]
     e_max: float
     rows: list[dict[str, Any]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A synthetic study: how many people, how many trials each, the seed, the action space."""
+
+    n_subjects: int = 12
+    n_trials: int = 50
+    seed: int = 7
+    space: ActionSpace = field(default_factory=ActionSpace.paper)
+    policy_params: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("n_subjects", "n_trials"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}: must be a positive integer, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed: must be a non-negative integer, got {self.seed!r}")
+
+
+@dataclass(frozen=True)
+class PersonSpec:
+    """Everything one worker needs to run one synthetic person's session (picklable)."""
+
+    index: int
+    policy: str
+    policy_params: Mapping[str, Any]
+    policy_seed: int
+    n_trials: int
+    space: ActionSpace
+    participant: Any  # experiment.sim.participant.SyntheticParticipant
+
+
+def policy_seed(study_seed: int, index: int) -> int:
+    """The policy seed of person `index` (independent of the participant's own seed)."""
+    seq = np.random.SeedSequence(entropy=study_seed, spawn_key=(index, 1))
+    return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+
+
+def person_specs(study: StudySpec, policy: str) -> list[PersonSpec]:
+    """The cohort of `study` (experiment.sim.cohort.draw_cohort), one spec per person."""
+    from experiment.sim.cohort import draw_cohort
+
+    cohort = draw_cohort(study.n_subjects, study.seed)
+    return [
+        PersonSpec(
+            index=i,
+            policy=policy,
+            policy_params=dict(study.policy_params),
+            policy_seed=policy_seed(study.seed, i),
+            n_trials=study.n_trials,
+            space=study.space,
+            participant=p,
+        )
+        for i, p in enumerate(cohort)
+    ]
+
+
+_ROBOTS: dict[Any, Any] = {}
+_E_MAX: dict[Any, float] = {}
+
+
+def run_person(spec: PersonSpec) -> PersonResult:
+    """One synthetic person's whole session: the reward of every trial comes from score_trial on
+    the simulated signals (robot at 1 kHz, person at 60 Hz), never from the hidden preferences.
+
+    The robot backend and E_max depend only on the scene and the action space, so each process
+    builds them once and reuses them for every person it runs.
+    """
+    from experiment.sim.environment import SimulatedEnvironment
+    from experiment.sim.human_source import SyntheticHumanSource
+    from experiment.sim.robot_backend import SimRobotBackend
+    from experiment.sim.scene_config import SceneConfig
+
+    v.positive_scalar("n_trials", spec.n_trials)
+    scene = SceneConfig()
+    robot = _ROBOTS.get(scene)
+    if robot is None:
+        robot = _ROBOTS[scene] = SimRobotBackend(scene)
+    participant = spec.participant
+    env = SimulatedEnvironment(scene, robot, SyntheticHumanSource(participant, scene), spec.space)
+    key = (scene, spec.space)
+    if key not in _E_MAX:
+        _E_MAX[key] = env.calibrate_e_max()
+    e_max = _E_MAX[key]
+    scoring = ScoringConfig(
+        e_max=e_max, object_radius=scene.attention_radius, ranges=participant.ranges()
+    )
+    policy = make_policy(
+        spec.policy, spec.space.n_arms, seed=spec.policy_seed, **dict(spec.policy_params)
+    )
+    config = ProtocolConfig(n_trials=spec.n_trials, n_priming=min(spec.space.n_arms, spec.n_trials))
+    engine = SessionEngine.create(spec.space, policy, config, scoring)
+    engine.start()
+    person = participant.label or f"S{spec.index + 1:02d}"
+    result = PersonResult(
+        person=person,
+        profile=participant.profile,
+        seed=participant.seed,
+        stated=participant.stated_preferences(spec.space),
+        e_max=e_max,
+    )
+    while (planned := engine.next()) is not None:
+        outcome = env.run_trial(planned.trial, planned.action)
+        done = engine.complete(planned.trial, outcome.signals)
+        result.rows.append(trial_row(spec.policy, person, participant.profile, done))
+    return result
 
 
 def summarise_person(

@@ -11,6 +11,7 @@ import pytest
 from experiment.actions import Action, ActionSpace
 from experiment.metrics.energy import energy
 from experiment.sim.interfaces import RobotTrace, handover_geometry
+from experiment.sim.panda import FRICTION_PHI1
 from experiment.sim.robot_backend import SimRobotBackend
 from experiment.sim.scene_config import SceneConfig
 
@@ -119,24 +120,30 @@ def test_recorded_torque_is_the_controller_effort_above_the_gravity_model(
 ) -> None:
     # τ is what the impedance law commands on top of the robot's gravity model with the mug's
     # load set (libfranka's convention: the robot adds g(q) itself). Rest to rest with gravity
-    # modelled and frictionless joints, the signed work of that torque is the change in kinetic
-    # energy, 0, while Eq. 9's ∫Σ|τ q̇| dt is not: accelerating and braking both cost energy.
+    # modelled, the signed work of that torque is ΔKE (= 0) plus what the joints' dry friction
+    # dissipates, Σ_j f_j ∫|q̇_j| dt with f_j = φ1_j / 2; Eq. 9's ∫Σ|τ q̇| dt is larger still,
+    # because braking costs energy too.
     action = SPACE.action(SPACE.index_of(math.pi / 6, 0.45, 5.0))
     out = backend.run(action, 7.0)
     n = round(5.0 / 0.001)
-    w = np.sum(out.tau * out.qd, axis=1)
-    signed = float(np.sum(0.5 * (w[1 : n + 1] + w[:n]) * np.diff(out.t[: n + 1])))
-    e_approach = energy(out.t[: n + 1], out.tau[: n + 1], out.qd[: n + 1])
-    assert e_approach > 0.0
-    assert abs(signed) < 0.01 * e_approach
-    # Holding the mug still at C (5.5–6.5 s) needs next to no torque above the gravity model.
-    assert np.abs(out.tau[5500:6500]).max() < 0.05
+    t = out.t[: n + 1]
+    w = np.sum(out.tau[: n + 1] * out.qd[: n + 1], axis=1)
+    signed = float(np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
+    pf = np.abs(out.qd[: n + 1]) @ (0.5 * np.asarray(FRICTION_PHI1))
+    friction = float(np.sum(0.5 * (pf[1:] + pf[:-1]) * np.diff(t)))
+    e_approach = energy(t, out.tau[: n + 1], out.qd[: n + 1])
+    assert friction > 0.0
+    assert signed == pytest.approx(friction, rel=0.05)  # measured 0.928 J vs 0.940 J
+    assert e_approach > signed
+    # Holding the mug still at C (5.5–6.5 s) needs no more torque above the gravity model than
+    # the friction the joints can hold (at most φ1/2 = 0.64 N·m, joint 4).
+    assert np.abs(out.tau[5500:6500]).max() < 0.5 * max(FRICTION_PHI1)
 
 
 def test_faster_costs_more() -> None:
     # Found: with gravity (robot and mug) in the robot's own model, Eq. 9's energy is the
-    # inertial effort, ∝ 1/Δt² for the same path: Δt = 5 s costs about (8/5)² ≈ 2.6 times the
-    # energy of Δt = 8 s (measured 0.99 J vs 0.38 J at β = π/6, d = 0.30 m).
+    # friction work along the path plus the inertial effort (∝ 1/Δt² on the same path):
+    # measured 2.98 J at Δt = 5 s vs 2.79 J at 8 s for β = π/6, d = 0.30 m.
     space = ActionSpace(durations=(3.0, 5.0, 8.0))
     b = SimRobotBackend(SCENE)
     for beta in space.betas:

@@ -317,7 +317,8 @@ def panda_mjcf(
             f'fullinertia="{_vec(inert.mjcf_fullinertia())}"/>'
             f'<joint name="{JOINT_NAMES[i - 1]}" type="hinge" axis="0 0 1" '
             f'range="{_f(lo)} {_f(hi)}" actuatorfrcrange="{_f(-TAU_MAX[i - 1])} '
-            f'{_f(TAU_MAX[i - 1])}" actuatorgravcomp="true"/>'
+            f'{_f(TAU_MAX[i - 1])}" actuatorgravcomp="true" '
+            f'frictionloss="{_f(0.5 * FRICTION_PHI1[i - 1])}"/>'
             f"{_link_visual(i, next_origin[i - 1])}"
             f"{inner}</body>"
         )
@@ -345,6 +346,12 @@ def panda_mjcf(
     )
     return PandaMjcf(assets=assets, body=body, actuators="".join(acts), sensors=sensors)
 
+
+FRICTION_PHI1 = (0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489)
+"""φ1 of Gaz et al.'s joint friction model (N·m, REFERENCE.md). Its sigmoid saturates at
+φ1(1 − s0) for q̇ > 0 and −φ1 s0 for q̇ < 0 (s0 = 1/(1 + exp(−φ2 φ3)) ≈ 0.5), so the joints get
+MuJoCo's symmetric dry friction `frictionloss` = φ1/2, which the impedance law has to overcome
+(and which therefore shows in the controller torque and the energy of Eq. 9)."""
 
 PANDA_DEFAULTS = (
     '<default class="panda_link"><geom material="panda_white" contype="0" conaffinity="0" '

@@ -21,9 +21,10 @@ cache grows as longer holds are asked for). Each trial then simulates only its r
 
 Energy per Eqs. 8–9 is integrated from the torques the impedance law commands on top of the
 robot's gravity model (which includes the held mug's load, as a Franka does with its load set)
-and the joint velocities at every physics step. With gravity in those torques, gravity work along
-the path swamps the speed dependence: Δt = 5 s and 8 s then differ by under 0.5 %; without it the
-energy is the inertial effort (≈ ∝ 1/Δt²), as the paper's Sec. II-C means it to be.
+and the joint velocities at every physics step. The joints have Gaz et al.'s dry friction
+(`panda.FRICTION_PHI1`), so that torque is the inertial effort plus the friction it overcomes.
+Were gravity in those torques, gravity work along the path would swamp the speed dependence
+(Δt = 5 s and 8 s then differ by under 0.5 %) that the paper's Sec. II-C means energy to see.
 """
 
 from __future__ import annotations

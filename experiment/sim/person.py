@@ -1,0 +1,756 @@
+"""The synthetic participant's body: anthropometrics, joint conventions and its MJCF fragment.
+
+Frames and units
+----------------
+Metres and radians. The torso frame has its origin at the sternum (`SceneConfig.sternum`) and the
+axes of the person frame of `experiment.sim.scene_config`: x forward (towards the robot, −x_w),
+y to the person's left (−y_w), z up; world from torso is a turn of π about z. Every body of the
+fragment is built so that, at zero joint angles, its frame has the torso's axes.
+
+Anthropometric ratios (fractions of stature H) are Drillis & Contini's (1966) as tabulated by
+Winter, *Biomechanics and Motor Control of Human Movement* (4th ed., 2009, Fig. 4.1): upper arm
+0.186 H, forearm 0.146 H, hand 0.108 H, biacromial breadth 0.259 H, chest width 0.174 H, hip
+width 0.191 H, thigh 0.245 H, shank 0.246 H, shoulder height 0.818 H, chest height 0.720 H. The
+glenohumeral centre is placed 0.078 H above the sternum (0.818 − 0.720 less ≈ 0.02 H from the
+acromion down to the joint centre), 0.42 × biacromial breadth to the side (the joint centre lies
+medial of the acromion's tip) and 0.015 H behind the sternum. The palm centre (the grasp site) lies
+0.3 hand lengths beyond the wrist centre on the hand's long axis. The head centre is placed at
+`scene.head_centre` for the reference stature (1.70 m) and its offset from the sternum scales
+with H.
+
+Joints (`PERSON_JOINTS`, in qpos order), each value 0 in the rest frame described above:
+
+- ``person_trunk_flexion`` (positive leans forwards, about the torso's y axis) and
+  ``person_trunk_lateral`` (positive leans to the person's right, about the torso's x axis), both
+  about the hip centre (`trunk_pivot`): a seated person leans to put the mug down far away.
+- ``person_head_yaw`` about the torso z axis (positive turns the face to the person's left);
+  ``person_head_pitch`` about the head's y axis (positive pitches the face down, i.e. neck
+  flexion); ``person_head_roll`` about the head's x axis. All three turn about the head centre,
+  so the head centre does not move and the head frame is torso · Rz(yaw) · Ry(pitch) · Rx(roll).
+- Right shoulder, at the glenohumeral centre, applied in this order: flexion about −y (positive
+  raises the hanging arm forwards), abduction about −x (positive raises it to the person's right),
+  internal rotation about the humerus's long axis (+z in the upper-arm frame; positive turns a
+  forward-pointing forearm towards the belly).
+- ``person_r_elbow_flexion`` about −y (0 = straight, positive = flexed); then
+  ``person_r_forearm_rotation`` about the forearm's long axis (−z), positive = supination,
+  negative = pronation, 0 = neutral (palm facing the thigh, thumb forward, when the arm hangs).
+- ``person_r_wrist_flexion`` about the hand's radial (thumb) axis (+x at rest; positive = flexion
+  towards the palm, negative = extension); then ``person_r_wrist_deviation`` about the palm normal
+  (+y at rest; positive = ulnar deviation, negative = radial).
+
+These are exactly the sign conventions of `experiment.metrics.rom.NORMATIVE_ROM`: "right_elbow"
+("flexion", "pronation_supination") = (elbow flexion, forearm rotation) and "right_wrist"
+("flexion_extension", "radial_ulnar") = (wrist flexion, wrist deviation), no sign flips.
+
+Hand frame (the ``person_r_hand`` body): x = radial direction (thumb side), y = palm normal (out of
+the palm), z = −(long axis); the fingers point along −z.
+
+Ranges of motion: elbow and wrist from REFERENCE.md (AAOS), shoulder from AAOS (flexion 180°,
+extension 60°, abduction 180°, adduction across the body 50°, internal rotation 70°, external
+90°), neck from AAOS cervical figures (rotation 80°, flexion 45°, extension 45°, lateral
+flexion 45°) and a seated trunk lean (forwards 60°, backwards 20°, sideways 30°); these last
+three groups were not confirmed against a table here, so they are defaults.
+Each group is scaled about zero by the person's factor (as `JointRange.scaled`).
+
+The fragment writes joint ranges in radians: the host model must compile with
+``<compiler angle="radian"/>`` (pass ``angle="degree"`` to write degrees for a host that does
+not). Geoms have contype = conaffinity = 0: the person is kinematic in the scene and never
+touches the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from experiment import validation as v
+from experiment.metrics.rom import NORMATIVE_ROM
+from experiment.sim.scene_config import SceneConfig
+
+Array = NDArray[np.float64]
+
+REFERENCE_STATURE = 1.70
+"""Stature (m) at which the head centre sits exactly at `SceneConfig.head_centre`."""
+
+# Drillis & Contini (1966) via Winter (2009), Fig. 4.1: fractions of stature.
+UPPER_ARM_RATIO = 0.186
+FOREARM_RATIO = 0.146
+HAND_RATIO = 0.108
+BIACROMIAL_RATIO = 0.259
+CHEST_WIDTH_RATIO = 0.174
+HIP_WIDTH_RATIO = 0.191
+THIGH_RATIO = 0.245
+SHANK_RATIO = 0.246
+SHOULDER_ABOVE_STERNUM_RATIO = 0.078
+SHOULDER_BEHIND_STERNUM_RATIO = 0.015
+SHOULDER_LATERAL_FRACTION = 0.42
+PALM_CENTRE_FRACTION = 0.3
+
+TRUNK_JOINTS: tuple[str, ...] = ("person_trunk_flexion", "person_trunk_lateral")
+HEAD_JOINTS: tuple[str, ...] = ("person_head_yaw", "person_head_pitch", "person_head_roll")
+ARM_JOINTS: tuple[str, ...] = (
+    "person_r_shoulder_flexion",
+    "person_r_shoulder_abduction",
+    "person_r_shoulder_rotation",
+    "person_r_elbow_flexion",
+    "person_r_forearm_rotation",
+    "person_r_wrist_flexion",
+    "person_r_wrist_deviation",
+)
+PERSON_JOINTS: tuple[str, ...] = TRUNK_JOINTS + HEAD_JOINTS + ARM_JOINTS
+"""The person's joints in the scene model, in qpos order."""
+
+HEAD_SITE = "person_head_centre"
+GRASP_SITE = "person_right_hand_grasp"
+
+# Normative limits in degrees, (min, max), for the joints that the scorer does not use.
+_TRUNK_DEG: dict[str, tuple[float, float]] = {
+    "person_trunk_flexion": (-20.0, 60.0),
+    "person_trunk_lateral": (-30.0, 30.0),
+}
+_NECK_DEG: dict[str, tuple[float, float]] = {
+    "person_head_yaw": (-80.0, 80.0),
+    "person_head_pitch": (-45.0, 45.0),
+    "person_head_roll": (-45.0, 45.0),
+}
+_SHOULDER_DEG: dict[str, tuple[float, float]] = {
+    "person_r_shoulder_flexion": (-60.0, 180.0),
+    "person_r_shoulder_abduction": (-50.0, 180.0),
+    "person_r_shoulder_rotation": (-90.0, 70.0),
+}
+# MJCF joint -> (NORMATIVE_ROM joint, DoF column).
+METRIC_DOFS: dict[str, tuple[str, int]] = {
+    "person_r_elbow_flexion": ("right_elbow", 0),
+    "person_r_forearm_rotation": ("right_elbow", 1),
+    "person_r_wrist_flexion": ("right_wrist", 0),
+    "person_r_wrist_deviation": ("right_wrist", 1),
+}
+
+_R_WORLD_TORSO = np.diag([-1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class PersonBody:
+    """A seated person's body: stature, segment lengths and range-of-motion factors.
+
+    Attributes:
+        stature: H, standing height, m.
+        upper_arm: shoulder (glenohumeral centre) to elbow centre, m.
+        forearm: elbow centre to wrist centre, m.
+        hand: wrist centre to the tip of the middle finger, m.
+        biacromial: shoulder breadth, acromion to acromion, m.
+        rom_shoulder, rom_elbow, rom_wrist, rom_neck, rom_trunk: factors (> 0) by which the
+            normative ranges of motion of each joint group are scaled about zero for this person.
+    """
+
+    stature: float
+    upper_arm: float
+    forearm: float
+    hand: float
+    biacromial: float
+    rom_shoulder: float = 1.0
+    rom_elbow: float = 1.0
+    rom_wrist: float = 1.0
+    rom_neck: float = 1.0
+    rom_trunk: float = 1.0
+
+    def __post_init__(self) -> None:
+        h = v.finite_scalar("stature", self.stature)
+        if not 1.0 <= h <= 2.5:
+            raise ValueError(f"stature: must lie in [1.0, 2.5] m, got {h}")
+        for name in ("upper_arm", "forearm", "hand", "biacromial"):
+            x = v.positive_scalar(name, getattr(self, name))
+            if x > 0.5 * h:
+                raise ValueError(f"{name}: {x} m is implausible for a stature of {h} m")
+        for name in ("rom_shoulder", "rom_elbow", "rom_wrist", "rom_neck", "rom_trunk"):
+            f = v.positive_scalar(name, getattr(self, name))
+            if not 0.5 <= f <= 1.5:
+                raise ValueError(f"{name}: must lie in [0.5, 1.5], got {f}")
+
+    @classmethod
+    def from_stature(
+        cls,
+        stature: float,
+        *,
+        rom_shoulder: float = 1.0,
+        rom_elbow: float = 1.0,
+        rom_wrist: float = 1.0,
+        rom_neck: float = 1.0,
+        rom_trunk: float = 1.0,
+    ) -> PersonBody:
+        """The body whose segments are exactly the anthropometric ratios times `stature` (m)."""
+        h = v.positive_scalar("stature", stature)
+        return cls(
+            stature=h,
+            upper_arm=UPPER_ARM_RATIO * h,
+            forearm=FOREARM_RATIO * h,
+            hand=HAND_RATIO * h,
+            biacromial=BIACROMIAL_RATIO * h,
+            rom_shoulder=rom_shoulder,
+            rom_elbow=rom_elbow,
+            rom_wrist=rom_wrist,
+            rom_neck=rom_neck,
+            rom_trunk=rom_trunk,
+        )
+
+    @classmethod
+    def draw(
+        cls,
+        rng: np.random.Generator,
+        *,
+        stature_mean: float = 1.70,
+        stature_sd: float = 0.09,
+        segment_sd: float = 0.03,
+        rom_sd: float = 0.08,
+    ) -> PersonBody:
+        """One person around normative values.
+
+        Stature ~ N(stature_mean, stature_sd) (an adult, mixed-sex population; clipped to
+        ±2.5 sd), each segment = its ratio × H × N(1, segment_sd) (clipped to ±2.5 sd), each
+        range-of-motion factor ~ N(1, rom_sd) (clipped to ±2.5 sd).
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng: expected a numpy Generator, got {type(rng).__name__}")
+        mean = v.positive_scalar("stature_mean", stature_mean)
+        sd = v.nonnegative_scalar("stature_sd", stature_sd)
+        seg = v.nonnegative_scalar("segment_sd", segment_sd)
+        rsd = v.nonnegative_scalar("rom_sd", rom_sd)
+        if seg >= 0.2:
+            raise ValueError(f"segment_sd: must be < 0.2, got {seg}")
+        if rsd >= 0.2:
+            raise ValueError(f"rom_sd: must be < 0.2, got {rsd}")
+
+        def normal(mu: float, sigma: float) -> float:
+            return mu + sigma * float(np.clip(rng.standard_normal(), -2.5, 2.5))
+
+        h = normal(mean, sd)
+        return cls(
+            stature=h,
+            upper_arm=UPPER_ARM_RATIO * h * normal(1.0, seg),
+            forearm=FOREARM_RATIO * h * normal(1.0, seg),
+            hand=HAND_RATIO * h * normal(1.0, seg),
+            biacromial=BIACROMIAL_RATIO * h * normal(1.0, seg),
+            rom_shoulder=normal(1.0, rsd),
+            rom_elbow=normal(1.0, rsd),
+            rom_wrist=normal(1.0, rsd),
+            rom_neck=normal(1.0, rsd),
+            rom_trunk=normal(1.0, rsd),
+        )
+
+    @property
+    def scale(self) -> float:
+        """H / 1.70 m: the factor applied to the widths and offsets not given by a ratio."""
+        return self.stature / REFERENCE_STATURE
+
+    @property
+    def palm_offset(self) -> float:
+        """Wrist centre to palm centre (the grasp site) along the hand's long axis, m."""
+        return PALM_CENTRE_FRACTION * self.hand
+
+    def shoulder(self, side: Literal["right", "left"] = "right") -> Array:
+        """Glenohumeral centre in the torso frame, m."""
+        if side not in ("right", "left"):
+            raise ValueError(f"side: expected 'right' or 'left', got {side!r}")
+        lateral = SHOULDER_LATERAL_FRACTION * self.biacromial
+        y = -lateral if side == "right" else lateral
+        return np.array(
+            [
+                -SHOULDER_BEHIND_STERNUM_RATIO * self.stature,
+                y,
+                SHOULDER_ABOVE_STERNUM_RATIO * self.stature,
+            ]
+        )
+
+    def joint_limits(self) -> dict[str, tuple[float, float]]:
+        """Every joint of `PERSON_JOINTS` -> (min, max), rad, scaled for this person.
+
+        Elbow and wrist limits are `NORMATIVE_ROM` scaled about zero by `rom_elbow` /
+        `rom_wrist`, the same numbers as ``NORMATIVE_ROM[...].scaled(factor)``.
+        """
+        out: dict[str, tuple[float, float]] = {}
+        for name, (lo, hi) in _TRUNK_DEG.items():
+            out[name] = (math.radians(lo) * self.rom_trunk, math.radians(hi) * self.rom_trunk)
+        for name, (lo, hi) in _NECK_DEG.items():
+            out[name] = (math.radians(lo) * self.rom_neck, math.radians(hi) * self.rom_neck)
+        for name, (lo, hi) in _SHOULDER_DEG.items():
+            out[name] = (
+                math.radians(lo) * self.rom_shoulder,
+                math.radians(hi) * self.rom_shoulder,
+            )
+        factors = {"right_elbow": self.rom_elbow, "right_wrist": self.rom_wrist}
+        for name, (joint, col) in METRIC_DOFS.items():
+            rom = NORMATIVE_ROM[joint]
+            k = factors[joint]
+            out[name] = (rom.q_min[col] * k, rom.q_max[col] * k)
+        return {name: out[name] for name in PERSON_JOINTS}
+
+    def head_offset(self, scene: SceneConfig) -> Array:
+        """Head centre in the torso frame, m: the scene's offset scaled by H / 1.70 m."""
+        _check_scene(scene)
+        offset_w = np.asarray(scene.head_centre) - np.asarray(scene.sternum)
+        return self.scale * (_R_WORLD_TORSO.T @ offset_w)
+
+
+def rot_x(a: ArrayLike) -> Array:
+    """Rotations about x by angles a (rad): (..., 3, 3)."""
+    return _rot(np.asarray(a, dtype=np.float64), 0)
+
+
+def rot_y(a: ArrayLike) -> Array:
+    """Rotations about y by angles a (rad): (..., 3, 3)."""
+    return _rot(np.asarray(a, dtype=np.float64), 1)
+
+
+def rot_z(a: ArrayLike) -> Array:
+    """Rotations about z by angles a (rad): (..., 3, 3)."""
+    return _rot(np.asarray(a, dtype=np.float64), 2)
+
+
+def _rot(a: Array, axis: int) -> Array:
+    c, s = np.cos(a), np.sin(a)
+    out = np.zeros(a.shape + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def torso_rotation() -> Array:
+    """World from the upright torso (the person frame), (3, 3): a turn of π about z."""
+    return _R_WORLD_TORSO.copy()
+
+
+def torso_to_world(scene: SceneConfig, p_torso: ArrayLike) -> Array:
+    """Points (…, 3) from the upright torso frame into the world frame, m."""
+    p = v.finite_array("p_torso", p_torso)
+    if p.shape[-1:] != (3,):
+        raise ValueError(f"p_torso: expected a last axis of 3, got shape {p.shape}")
+    return p @ _R_WORLD_TORSO.T + np.asarray(scene.sternum)
+
+
+def world_to_torso(scene: SceneConfig, p_world: ArrayLike) -> Array:
+    """Points (…, 3) from the world frame into the upright torso frame, m."""
+    p = v.finite_array("p_world", p_world)
+    if p.shape[-1:] != (3,):
+        raise ValueError(f"p_world: expected a last axis of 3, got shape {p.shape}")
+    return (p - np.asarray(scene.sternum)) @ _R_WORLD_TORSO
+
+
+def trunk_pivot(body: PersonBody, scene: SceneConfig) -> Array:
+    """The point the trunk leans about (the hip centre over the seat), upright torso frame, m."""
+    _check_scene(scene)
+    sternum = np.asarray(scene.sternum, dtype=np.float64)
+    chair = np.asarray(scene.chair, dtype=np.float64)
+    hip_w = np.array([0.5 * (sternum[0] + chair[0]), sternum[1], chair[2] + 0.09 * body.scale])
+    return _R_WORLD_TORSO.T @ (hip_w - sternum)
+
+
+@dataclass(frozen=True)
+class TorsoPose:
+    """Where the (leaning) torso frame is: `origin` (…, 3) world, m; `rotation` (…, 3, 3)
+    world from torso. Upright (no lean), the origin is the sternum and the rotation π about z."""
+
+    origin: Array
+    rotation: Array
+
+    def to_world(self, p_torso: Array) -> Array:
+        """Torso-frame points (…, 3) -> world, m."""
+        return self.origin + np.einsum("...ij,...j->...i", self.rotation, p_torso)
+
+    def to_torso(self, p_world: Array) -> Array:
+        """World points (…, 3) -> torso frame, m."""
+        return np.einsum("...ji,...j->...i", self.rotation, p_world - self.origin)
+
+
+def torso_pose(
+    body: PersonBody, scene: SceneConfig, flexion: ArrayLike = 0.0, lateral: ArrayLike = 0.0
+) -> TorsoPose:
+    """The torso frame for trunk angles (rad): flexion leans forwards, lateral to the right.
+
+    The trunk turns about `trunk_pivot` by Ry(flexion) Rx(lateral) (upright torso frame), as the
+    fragment's ``person_trunk_flexion`` and ``person_trunk_lateral`` joints do.
+    """
+    f = v.finite_array("flexion", flexion)
+    lat = v.finite_array("lateral", lateral)
+    f, lat = np.broadcast_arrays(f, lat)
+    lean = rot_y(f) @ rot_x(lat)
+    pivot = trunk_pivot(body, scene)
+    origin_p = pivot - lean @ pivot
+    origin = origin_p @ _R_WORLD_TORSO.T + np.asarray(scene.sternum)
+    return TorsoPose(origin=origin, rotation=_R_WORLD_TORSO @ lean)
+
+
+def head_centre_world(body: PersonBody, scene: SceneConfig, pose: TorsoPose | None = None) -> Array:
+    """The head centre in the world frame, m: (3,) upright, or (…, 3) for a `TorsoPose`.
+
+    The head turns about its centre, so only the trunk moves it."""
+    offset = body.head_offset(scene)
+    if pose is None:
+        return torso_to_world(scene, offset)
+    return pose.to_world(np.broadcast_to(offset, pose.origin.shape))
+
+
+def aim_head(
+    body: PersonBody,
+    scene: SceneConfig,
+    target: ArrayLike,
+    gaze_pitch: float = math.radians(10.0),
+    pose: TorsoPose | None = None,
+) -> tuple[Array, Array]:
+    """Head yaw and pitch (rad, (T,) each, roll 0) that put the gaze axis through `target`.
+
+    The gaze axis is the head's x axis pitched `gaze_pitch` down (paper Sec. II-A), so for a
+    target seen from the head centre at azimuth a and elevation e in the torso frame, yaw = a and
+    pitch = −e − gaze_pitch. `target` is (T, 3) or (3,), world frame, m; `pose` the torso's
+    (T samples, or None for upright).
+    """
+    tgt = v.finite_array("target", target)
+    if tgt.ndim == 1:
+        tgt = tgt[None, :]
+    if tgt.ndim != 2 or tgt.shape[1] != 3:
+        raise ValueError(f"target: expected shape (T, 3) or (3,), got {tgt.shape}")
+    gp = v.finite_scalar("gaze_pitch", gaze_pitch)
+    if pose is None:
+        rel = world_to_torso(scene, tgt) - body.head_offset(scene)
+    else:
+        rel = pose.to_torso(tgt) - body.head_offset(scene)
+    horizontal = np.hypot(rel[:, 0], rel[:, 1])
+    if np.any(horizontal + np.abs(rel[:, 2]) < 1e-9):
+        raise ValueError("target: coincides with the head centre")
+    yaw = np.arctan2(rel[:, 1], rel[:, 0])
+    pitch = -np.arctan2(rel[:, 2], horizontal) - gp
+    return yaw, pitch
+
+
+def head_quaternions(
+    yaw: ArrayLike,
+    pitch: ArrayLike,
+    roll: ArrayLike | None = None,
+    trunk: tuple[ArrayLike, ArrayLike] | None = None,
+) -> Array:
+    """World-from-head quaternions (T, 4), (w, x, y, z), for head (and trunk) angles, rad.
+
+    world · torso lean Ry(flexion) Rx(lateral) · Rz(yaw) Ry(pitch) Rx(roll).
+    """
+    y = np.atleast_1d(v.finite_array("yaw", yaw))
+    p = np.atleast_1d(v.finite_array("pitch", pitch))
+    r = np.zeros_like(y) if roll is None else np.atleast_1d(v.finite_array("roll", roll))
+    if not (y.shape == p.shape == r.shape) or y.ndim != 1:
+        raise ValueError(f"pitch: shapes differ (yaw {y.shape}, pitch {p.shape}, roll {r.shape})")
+    n = y.shape[0]
+    zeros = np.zeros(n)
+    if trunk is None:
+        f = lat = zeros
+    else:
+        f = np.broadcast_to(np.atleast_1d(v.finite_array("trunk[0]", trunk[0])), (n,))
+        lat = np.broadcast_to(np.atleast_1d(v.finite_array("trunk[1]", trunk[1])), (n,))
+    q = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), (n, 1))
+    for angle, axis in ((f, 2), (lat, 1), (y, 3), (p, 2), (r, 1)):
+        step = np.zeros((n, 4))
+        step[:, 0] = np.cos(angle / 2)
+        step[:, axis] = np.sin(angle / 2)
+        q = quat_multiply(q, step)
+    return q
+
+
+def quat_multiply(a: Array, b: Array) -> Array:
+    """Hamilton product of quaternion arrays (…, 4), (w, x, y, z)."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def matrix_to_quat(R: ArrayLike) -> Array:
+    """Rotation matrices (…, 3, 3) -> unit quaternions (…, 4), (w, x, y, z), w ≥ 0.
+
+    Shepperd's method: of the four candidate square roots (from the trace and from each diagonal
+    entry) the largest is used, which keeps the division well conditioned.
+    """
+    m = v.finite_array("R", R)
+    if m.shape[-2:] != (3, 3):
+        raise ValueError(f"R: expected trailing shape (3, 3), got {m.shape}")
+    flat = m.reshape(-1, 3, 3)
+    r00, r11, r22 = flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2]
+    cand = np.stack(
+        [
+            1.0 + r00 + r11 + r22,
+            1.0 + r00 - r11 - r22,
+            1.0 - r00 + r11 - r22,
+            1.0 - r00 - r11 + r22,
+        ],
+        axis=1,
+    )
+    k = np.argmax(cand, axis=1)
+    root = np.sqrt(np.maximum(cand[np.arange(flat.shape[0]), k], 1e-300))
+    s = 0.5 / root
+    d21 = flat[:, 2, 1] - flat[:, 1, 2]
+    d02 = flat[:, 0, 2] - flat[:, 2, 0]
+    d10 = flat[:, 1, 0] - flat[:, 0, 1]
+    s01 = flat[:, 0, 1] + flat[:, 1, 0]
+    s02 = flat[:, 0, 2] + flat[:, 2, 0]
+    s12 = flat[:, 1, 2] + flat[:, 2, 1]
+    half = 0.5 * root
+    options = np.stack(
+        [
+            np.stack([half, d21 * s, d02 * s, d10 * s], axis=1),
+            np.stack([d21 * s, half, s01 * s, s02 * s], axis=1),
+            np.stack([d02 * s, s01 * s, half, s12 * s], axis=1),
+            np.stack([d10 * s, s02 * s, s12 * s, half], axis=1),
+        ],
+        axis=1,
+    )
+    q = options[np.arange(flat.shape[0]), k]
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q *= np.where(q[:, :1] < 0.0, -1.0, 1.0)
+    return q.reshape(m.shape[:-2] + (4,))
+
+
+# --------------------------------------------------------------------------------------------
+# MJCF
+
+
+_SKIN = "0.87 0.71 0.60 1"
+_SHIRT = "0.24 0.42 0.66 1"
+_TROUSERS = "0.20 0.22 0.28 1"
+_DARK = "0.10 0.10 0.12 1"
+_NOCOLLIDE = 'contype="0" conaffinity="0"'
+
+
+def person_mjcf(
+    body: PersonBody,
+    scene: SceneConfig,
+    *,
+    angle: Literal["radian", "degree"] = "radian",
+) -> str:
+    """The seated person as an MJCF ``<body name="person">`` fragment for ``<worldbody>``.
+
+    The body's frame is the upright torso frame (origin at `scene.sternum`, facing −x_w). It
+    holds the pelvis and legs (no joints) and the body ``person_torso`` (at the same frame when
+    upright), which leans about the hip centre (`trunk_pivot`; trunk flexion and lateral lean)
+    and holds the chest, a resting left arm (no joints), the head (yaw, pitch, roll about the
+    head centre; site `HEAD_SITE`) and the right arm (3 shoulder DoF, elbow flexion, forearm
+    rotation, wrist flexion and deviation; site `GRASP_SITE` at the palm centre). Joint names are
+    `PERSON_JOINTS`; every other name also starts with ``person_``. Joint ranges are the person's
+    (`PersonBody.joint_limits`), written in `angle` units, which must match the host model's
+    ``<compiler angle>``.
+    """
+    if not isinstance(body, PersonBody):
+        raise ValueError(f"body: expected a PersonBody, got {type(body).__name__}")
+    _check_scene(scene)
+    if angle not in ("radian", "degree"):
+        raise ValueError(f"angle: expected 'radian' or 'degree', got {angle!r}")
+    s = body.scale
+    limits = body.joint_limits()
+
+    def rng_attr(name: str) -> str:
+        lo, hi = limits[name]
+        if angle == "degree":
+            lo, hi = math.degrees(lo), math.degrees(hi)
+        return f'range="{_f(lo)} {_f(hi)}" limited="true"'
+
+    def joint(name: str, axis: str) -> str:
+        return (
+            f'<joint name="{name}" type="hinge" axis="{axis}" {rng_attr(name)} '
+            f'damping="1" armature="0.01"/>'
+        )
+
+    def capsule(name: str, a: Array, b: Array, radius: float, rgba: str) -> str:
+        return (
+            f'<geom name="{name}" type="capsule" fromto="{_vec(a)} {_vec(b)}" '
+            f'size="{_f(radius)}" rgba="{rgba}" {_NOCOLLIDE}/>'
+        )
+
+    sternum = np.asarray(scene.sternum)
+    hip = trunk_pivot(body, scene)
+    r_sh = body.shoulder("right")
+    l_sh = body.shoulder("left")
+    neck_base = np.array([r_sh[0], 0.0, r_sh[2] + 0.02 * s])
+    head = body.head_offset(scene)
+    chest_c = np.array([-0.07 * s, 0.0, -0.03 * s])
+    hip_half = 0.5 * HIP_WIDTH_RATIO * body.stature * 0.55
+    thigh = THIGH_RATIO * body.stature
+    shank = SHANK_RATIO * body.stature
+
+    seat: list[str] = []
+    parts: list[str] = []
+    # Trunk.
+    parts.append(
+        f'<geom name="person_chest" type="ellipsoid" pos="{_vec(chest_c)}" '
+        f'size="{_f(0.08 * s)} {_f(0.5 * CHEST_WIDTH_RATIO * body.stature)} {_f(0.16 * s)}" '
+        f'rgba="{_SHIRT}" {_NOCOLLIDE}/>'
+    )
+    parts.append(capsule("person_abdomen", chest_c - [0.0, 0.0, 0.1 * s], hip, 0.095 * s, _SHIRT))
+    parts.append(capsule("person_shoulders", r_sh, l_sh, 0.055 * s, _SHIRT))
+    parts.append(
+        capsule("person_neck", neck_base, head - [0.01 * s, 0.0, 0.09 * s], 0.045 * s, _SKIN)
+    )
+    # Pelvis and legs (seated: thighs forward, shanks down); they do not lean.
+    seat.append(
+        capsule("person_pelvis", hip + [0, hip_half, 0], hip - [0, hip_half, 0], 0.1 * s, _TROUSERS)
+    )
+    floor_z_t = -scene.table_height - sternum[2]
+    for side, sign in (("r", -1.0), ("l", 1.0)):
+        h = hip + [0.0, sign * hip_half, 0.0]
+        knee = h + [thigh, 0.0, 0.0]
+        drop = min(shank, max(0.05, knee[2] - (floor_z_t + 0.07 * s)))
+        ankle = knee + [math.sqrt(max(shank * shank - drop * drop, 0.0)), 0.0, -drop]
+        toe = ankle + [0.15 * body.stature * 0.9, 0.0, -0.03 * s]
+        seat.append(capsule(f"person_{side}_thigh", h, knee, 0.075 * s, _TROUSERS))
+        seat.append(capsule(f"person_{side}_shank", knee, ankle, 0.055 * s, _TROUSERS))
+        seat.append(capsule(f"person_{side}_foot", ankle, toe, 0.04 * s, _DARK))
+    # Left arm, resting on the table mirror-wise to the button at B.
+    parts.extend(_left_arm(body, scene, l_sh, capsule))
+
+    # Head.
+    parts.append(
+        f'<body name="person_head" pos="{_vec(head)}">'
+        + joint("person_head_yaw", "0 0 1")
+        + joint("person_head_pitch", "0 1 0")
+        + joint("person_head_roll", "1 0 0")
+        + f'<geom name="person_head_geom" type="ellipsoid" size="{_f(0.095 * s)} '
+        f'{_f(0.078 * s)} {_f(0.112 * s)}" rgba="{_SKIN}" {_NOCOLLIDE}/>'
+        + f'<geom name="person_nose" type="capsule" fromto="{_vec([0.085 * s, 0, 0.0])} '
+        f'{_vec([0.11 * s, 0, -0.015 * s])}" size="{_f(0.013 * s)}" rgba="{_SKIN}" {_NOCOLLIDE}/>'
+        + "".join(
+            f'<geom name="person_eye_{n}" type="sphere" '
+            f'pos="{_vec([0.083 * s, y * s, 0.025 * s])}" '
+            f'size="{_f(0.011 * s)}" rgba="{_DARK}" {_NOCOLLIDE}/>'
+            for n, y in (("l", 0.033), ("r", -0.033))
+        )
+        + f'<geom name="person_hair" type="ellipsoid" pos="{_vec([-0.012 * s, 0, 0.03 * s])}" '
+        f'size="{_f(0.092 * s)} {_f(0.08 * s)} {_f(0.09 * s)}" rgba="0.25 0.17 0.12 1" '
+        f"{_NOCOLLIDE}/>"
+        + f'<site name="{HEAD_SITE}" size="{_f(0.01 * s)}" rgba="1 0.8 0.2 0.6"/>'
+        + "</body>"
+    )
+
+    # Right arm.
+    lu, lf, lh = body.upper_arm, body.forearm, body.hand
+    palm_len = 0.55 * lh
+    hand_xml = (
+        f'<body name="person_r_hand" pos="0 0 {_f(-lf)}">'
+        + joint("person_r_wrist_flexion", "1 0 0")
+        + joint("person_r_wrist_deviation", "0 1 0")
+        + f'<geom name="person_r_palm" type="box" pos="0 0 {_f(-0.5 * palm_len)}" '
+        f'size="{_f(0.04 * s)} {_f(0.014 * s)} {_f(0.5 * palm_len)}" rgba="{_SKIN}" '
+        f"{_NOCOLLIDE}/>"
+        + capsule(
+            "person_r_fingers",
+            np.array([0.0, 0.004 * s, -palm_len]),
+            np.array([0.0, 0.035 * s, -palm_len - 0.3 * lh]),
+            0.03 * s,
+            _SKIN,
+        )
+        + capsule(
+            "person_r_thumb",
+            np.array([0.035 * s, 0.01 * s, -0.25 * palm_len]),
+            np.array([0.05 * s, 0.03 * s, -0.9 * palm_len]),
+            0.011 * s,
+            _SKIN,
+        )
+        + f'<site name="{GRASP_SITE}" pos="0 0 {_f(-body.palm_offset)}" size="{_f(0.012 * s)}" '
+        f'rgba="0.2 0.9 0.3 0.7"/>' + "</body>"
+    )
+    forearm_xml = (
+        f'<body name="person_r_forearm" pos="0 0 {_f(-lu)}">'
+        + joint("person_r_elbow_flexion", "0 -1 0")
+        + joint("person_r_forearm_rotation", "0 0 -1")
+        + capsule("person_r_forearm_geom", np.zeros(3), np.array([0, 0, -lf]), 0.034 * s, _SKIN)
+        + hand_xml
+        + "</body>"
+    )
+    arm_xml = (
+        f'<body name="person_r_upper_arm" pos="{_vec(r_sh)}">'
+        + joint("person_r_shoulder_flexion", "0 -1 0")
+        + joint("person_r_shoulder_abduction", "-1 0 0")
+        + joint("person_r_shoulder_rotation", "0 0 1")
+        + capsule("person_r_upper_arm_geom", np.zeros(3), np.array([0, 0, -lu]), 0.045 * s, _SHIRT)
+        + forearm_xml
+        + "</body>"
+    )
+    parts.append(arm_xml)
+    torso = (
+        '<body name="person_torso" pos="0 0 0">'
+        + f'<joint name="person_trunk_flexion" type="hinge" pos="{_vec(hip)}" axis="0 1 0" '
+        f'{rng_attr("person_trunk_flexion")} damping="5" armature="0.1"/>'
+        + f'<joint name="person_trunk_lateral" type="hinge" pos="{_vec(hip)}" axis="1 0 0" '
+        f'{rng_attr("person_trunk_lateral")} damping="5" armature="0.1"/>'
+        + f'<site name="person_sternum" size="{_f(0.01 * s)}" rgba="0.9 0.9 0.2 0.6"/>'
+        + "".join(parts)
+        + "</body>"
+    )
+    return (
+        f'<body name="person" pos="{_vec(sternum)}" quat="0 0 0 1">'
+        + "".join(seat)
+        + torso
+        + "</body>"
+    )
+
+
+def standalone_xml(body: PersonBody, scene: SceneConfig) -> str:
+    """A complete MJCF model holding only the person (radian angles), for checks and tests."""
+    return (
+        '<mujoco model="person"><compiler angle="radian"/><worldbody>'
+        + person_mjcf(body, scene)
+        + "</worldbody></mujoco>"
+    )
+
+
+def _left_arm(body: PersonBody, scene: SceneConfig, shoulder: Array, capsule) -> list[str]:  # type: ignore[no-untyped-def]
+    """Static geoms of a left arm whose hand rests on the table, mirroring the button at B."""
+    s = body.scale
+    b = np.asarray(scene.place_b, dtype=np.float64)
+    rest_w = np.array([b[0], 2.0 * scene.sternum[1] - b[1], b[2] + 0.03 * s])
+    palm = _R_WORLD_TORSO.T @ (rest_w - np.asarray(scene.sternum))
+    wrist = palm - np.array([body.palm_offset, 0.0, 0.0])
+    elbow = _elbow_point(
+        shoulder, wrist, body.upper_arm, body.forearm, outward=np.array([0, 1.0, 0])
+    )
+    tip = wrist + np.array([0.75 * body.hand, 0.0, -0.005])
+    return [
+        capsule("person_l_upper_arm", shoulder, elbow, 0.045 * s, _SHIRT),
+        capsule("person_l_forearm", elbow, wrist, 0.034 * s, _SKIN),
+        capsule("person_l_hand", wrist, tip, 0.022 * s, _SKIN),
+    ]
+
+
+def _elbow_point(shoulder: Array, wrist: Array, lu: float, lf: float, outward: Array) -> Array:
+    """Elbow of a two-link arm from shoulder to wrist, bent down and a little `outward`."""
+    d = wrist - shoulder
+    dist = float(np.linalg.norm(d))
+    dist = min(max(dist, abs(lu - lf) + 1e-6), lu + lf - 1e-6)
+    axis = d / max(np.linalg.norm(d), 1e-12)
+    cos_a = (lu * lu + dist * dist - lf * lf) / (2.0 * lu * dist)
+    sin_a = math.sqrt(max(0.0, 1.0 - cos_a * cos_a))
+    bend = np.array([0.0, 0.0, -1.0]) + 0.4 * outward
+    bend = bend - float(bend @ axis) * axis
+    bend /= max(float(np.linalg.norm(bend)), 1e-12)
+    return shoulder + lu * (cos_a * axis + sin_a * bend)
+
+
+def _check_scene(scene: SceneConfig) -> None:
+    if not isinstance(scene, SceneConfig):
+        raise ValueError(f"scene: expected a SceneConfig, got {type(scene).__name__}")
+
+
+def _f(x: float) -> str:
+    return f"{float(x):.10g}"
+
+
+def _vec(x: ArrayLike) -> str:
+    return " ".join(_f(c) for c in np.asarray(x, dtype=np.float64).ravel())

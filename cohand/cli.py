@@ -10,14 +10,22 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from cohand import __version__
 
 COMMAND_MODULES: tuple[str, ...] = ("cohand.commands.simulate",)
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad arguments end with one line on stderr and exit code 2 (no usage dump)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="cohand",
         description="Lab console for adaptive robot-to-human handovers (coefficiency study).",
     )

@@ -1,0 +1,104 @@
+"""`cohand simulate`: files written, byte-identical reruns, one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from experiment.study import TRIAL_COLUMNS
+
+
+def _simulate(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "cohand", "simulate", "--quiet", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    a = tmp_path_factory.mktemp("run_a")
+    b = tmp_path_factory.mktemp("run_b")
+    for out in (a, b):
+        res = _simulate("--subjects", "2", "--trials", "14", "--seed", "5", "--out", str(out))
+        assert res.returncode == 0, res.stderr
+    return a, b
+
+
+def test_writes_all_three_files(two_runs: tuple[Path, Path]) -> None:
+    out, _ = two_runs
+    rows = list(csv.DictReader((out / "trials.csv").open()))
+    assert len(rows) == 2 * 14
+    assert list(rows[0]) == list(TRIAL_COLUMNS)
+    assert [r["phase"] for r in rows[:14]] == ["priming"] * 12 + ["learning"] * 2
+    # The priming round plays each of the 12 arms once.
+    assert sorted(int(r["arm"]) for r in rows[:12]) == list(range(12))
+    summary = json.loads((out / "summary.json").read_text())
+    persons = summary["policies"]["ucb1-tuned"]["persons"]
+    assert [p["person"] for p in persons] == ["S01", "S02"]
+    for p in persons:
+        assert set(p["stated"]) == {"beta", "distance", "duration"}
+        assert set(p["convergence_trial"]) == {"beta", "distance", "duration"}
+    assert summary["wall_time_s"] > 0
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 4
+    assert "Learned vs stated preference" in page
+
+
+def test_same_seed_gives_a_byte_identical_trials_csv(two_runs: tuple[Path, Path]) -> None:
+    a, b = two_runs
+    assert (a / "trials.csv").read_bytes() == (b / "trials.csv").read_bytes()
+
+
+def test_compare_policies_runs_the_same_cohort_under_each(tmp_path: Path) -> None:
+    res = _simulate(
+        "--subjects",
+        "1",
+        "--trials",
+        "13",
+        "--compare-policies",
+        "ucb1-tuned,thompson",
+        "--out",
+        str(tmp_path),
+    )
+    assert res.returncode == 0, res.stderr
+    assert "thompson" in res.stdout and "ucb1-tuned" in res.stdout
+    rows = list(csv.DictReader((tmp_path / "trials.csv").open()))
+    assert {r["policy"] for r in rows} == {"ucb1-tuned", "thompson"}
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [c["policy"] for c in summary["comparison"]] == ["ucb1-tuned", "thompson"]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--policy", "nope"], "unknown policy 'nope'"),
+        (["--subjects", "0"], "--subjects: must be at least 1"),
+        (["--trials", "0"], "--trials: must be at least 1"),
+        (["--compare-policies", "ucb1,ucb1"], "a policy is named twice"),
+        (["--subjects", "abc"], "argument --subjects: invalid int value: 'abc'"),
+    ],
+)
+def test_bad_arguments_end_with_one_line_and_exit_code_2(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
+    res = _simulate(*args, "--out", str(tmp_path))
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0]
+
+
+def test_unwritable_out_dir_is_refused(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    res = _simulate("--out", str(blocker / "sub"))
+    assert res.returncode == 2
+    assert "--out: cannot write to" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1

@@ -14,7 +14,7 @@ from typing import NoReturn
 
 from cohand import __version__
 
-COMMAND_MODULES: tuple[str, ...] = ("cohand.commands.simulate",)
+COMMAND_MODULES: tuple[str, ...] = ("server.commands", "cohand.commands.simulate")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -97,7 +97,11 @@ class TrialSignals:
         dt = v.positive_scalar("duration", self.duration)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "head_pos", head_pos)
-        object.__setattr__(self, "head_quat", head_quat / norms[:, None])
+        # Re-normalise only quaternions that need it, so that a stored (already unit) series
+        # comes back bit for bit after a JSON round trip.
+        if np.any(np.abs(norms - 1.0) > 1e-12):
+            head_quat = head_quat / norms[:, None]
+        object.__setattr__(self, "head_quat", head_quat)
         object.__setattr__(self, "object_pos", object_pos)
         object.__setattr__(self, "joint_angles", joints)
         object.__setattr__(self, "robot_t", robot_t)
@@ -145,6 +149,9 @@ class TrialSignals:
         missing = [k for k in required if k not in data]
         if missing:
             raise ValueError(f"{missing[0]}: missing")
+        unknown = sorted(set(data) - set(required) - {"extra"})
+        if unknown:
+            raise ValueError(f"{unknown[0]}: unknown field")
         joints = data["joint_angles"]
         if not isinstance(joints, dict):
             raise ValueError("joint_angles: expected a mapping of joint name -> angles")

@@ -1,0 +1,290 @@
+"""API benchmarks against a real uvicorn process on loopback (prints figures; not a test).
+
+1. ``POST /api/sessions/{id}/trials/{n}`` of one trial with 10 s of 60 Hz signals (human and
+   robot series at 60 Hz, two arm joints, a 7-joint robot): parsed, scored (Eqs. 2–13),
+   stored with the policy state in one transaction, and answered with the next action.
+   Latency per request, p50 and p99. Also with the robot at 1 kHz, for reference.
+2. ``GET /api/export/studies/{id}.csv`` of 1,000 sessions × 50 trials (long format),
+   streamed to the client: total wall time.
+
+Usage: ``python benchmarks/bench_api.py [--posts 400] [--sessions 1000]``; SQLite in a
+temporary directory by default, or ``--database-url postgresql+psycopg://...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from server.db import migrate, models  # noqa: E402
+from server.db.base import utcnow  # noqa: E402
+from server.db.codec import to_json_bytes  # noqa: E402
+from server.db.engine import Database  # noqa: E402
+from server.security import Passwords  # noqa: E402
+from server.users import create_user  # noqa: E402
+
+USER, PASSWORD = "bench", "benchmark password"
+
+
+def signals(
+    rng: np.random.Generator, seconds: float = 10.0, rate: float = 60.0, robot_rate: float = 60.0
+) -> bytes:
+    """One trial's raw signals: head looking at the mug with a little noise, elbow and wrist
+    moving through their ranges, a 7-joint robot with smooth torques and velocities."""
+    t = np.arange(0.0, seconds, 1.0 / rate)
+    n = t.size
+    head = np.tile([1.05, 0.0, 0.55], (n, 1)) + rng.normal(0.0, 0.002, (n, 3))
+    yaw = math.pi + rng.normal(0.0, 0.05, n)  # facing the robot (−x)
+    quat = np.column_stack([np.cos(yaw / 2), np.zeros(n), np.zeros(n), np.sin(yaw / 2)])
+    mug = np.column_stack([0.6 + 0.03 * t, 0.1 * np.sin(t), 0.3 + 0.01 * t])
+    elbow = np.column_stack([1.2 + 0.3 * np.sin(t), 0.2 * np.cos(t)])
+    wrist = np.column_stack([0.1 * np.sin(2 * t), 0.05 * np.cos(t)])
+    rt = np.arange(0.0, seconds, 1.0 / robot_rate)
+    phase = np.outer(rt, np.linspace(0.5, 1.5, 7))
+    body = {
+        "t": t.tolist(),
+        "head_pos": head.tolist(),
+        "head_quat": quat.tolist(),
+        "object_pos": mug.tolist(),
+        "joint_angles": {"right_elbow": elbow.tolist(), "right_wrist": wrist.tolist()},
+        "robot_t": rt.tolist(),
+        "robot_tau": (5.0 * np.sin(phase)).tolist(),
+        "robot_qd": (0.4 * np.cos(phase)).tolist(),
+        "t_robot_start": 0.0,
+        "t_human_start": float(rng.uniform(2.5, 4.5)),
+        "duration": 5.0,
+    }
+    return to_json_bytes(body)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def start_server(url: str, port: int) -> subprocess.Popen[bytes]:
+    env = {
+        **os.environ,
+        "COHAND_DATABASE_URL": url,
+        "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+    }
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uvicorn",
+            "server.app:create_app",
+            "--factory",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+        ],
+        cwd=ROOT,
+        env=env,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/openapi.json", timeout=2).status_code == 200:
+                return proc
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    proc.kill()
+    raise RuntimeError("server did not start")
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process `pid` so far (Linux /proc), s."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def bench_post(c: httpx.Client, posts: int, robot_rate: float, label: str, server_pid: int) -> None:
+    """`posts` trials posted into consecutive 50-trial sessions (the paper's protocol, 12 arms)
+    of one participant; the first 10 posts warm up and are not counted."""
+    rng = np.random.default_rng(0)
+    study = c.post("/api/studies", json={"name": f"bench-post-{label}"}).json()
+    pid = c.post("/api/participants", json={"code": f"B-{label}"}).json()["id"]
+    c.post(f"/api/participants/{pid}/consent", json={"date": "2026-01-01", "form_version": "1"})
+    bodies = [signals(rng, robot_rate=robot_rate) for _ in range(16)]
+    headers = {"content-type": "application/json"}
+    latencies: list[float] = []
+    done = 0
+    cpu0 = 0.0
+    while done < posts + 10:
+        s = c.post(
+            "/api/sessions",
+            json={
+                "study_id": study["id"],
+                "participant_id": pid,
+                "seed": done,
+                "human_source": {"kind": "external", "e_max": 400.0},
+            },
+        ).json()
+        c.post(f"/api/sessions/{s['id']}/start").raise_for_status()
+        for n in range(1, 51):
+            if done >= posts + 10:
+                c.post(f"/api/sessions/{s['id']}/abort", json={"reason": "benchmark done"})
+                break
+            body = bodies[done % len(bodies)]
+            t0 = time.perf_counter()
+            r = c.post(f"/api/sessions/{s['id']}/trials/{n}", content=body, headers=headers)
+            dt = time.perf_counter() - t0
+            if r.status_code != 200:
+                raise RuntimeError(r.text)
+            done += 1
+            if done == 10:
+                cpu0 = cpu_seconds(server_pid)
+            if done > 10:  # the first few warm caches and the connection
+                latencies.append(dt * 1e3)
+    cpu = (cpu_seconds(server_pid) - cpu0) / len(latencies) * 1e3
+    a = np.asarray(latencies)
+    print(
+        f"POST trial, 10 s of 60 Hz human signals, robot at {robot_rate:g} Hz "
+        f"({len(bodies[0]) / 1024:.0f} KiB body), n={a.size}: "
+        f"p50 {np.percentile(a, 50):.1f} ms, p99 {np.percentile(a, 99):.1f} ms, "
+        f"max {a.max():.1f} ms; server CPU {cpu:.1f} ms per request"
+    )
+
+
+def fill_study(db: Database, n_sessions: int, n_trials: int) -> int:
+    """A study of `n_sessions` completed sessions × `n_trials` scored trials (bulk insert)."""
+    rng = np.random.default_rng(1)
+    now = utcnow()
+    with db.write() as s:
+        study = models.Study(
+            name="bench-export",
+            protocol={"n_trials": n_trials, "n_priming": 12},
+            action_space={
+                "betas": [0.5236, 1.5708, 2.618],
+                "distances": [0.3, 0.45],
+                "durations": [5.0, 8.0],
+            },
+            policy_name="ucb1-tuned",
+            policy_params={},
+            scoring_params={"weights": [1 / 3] * 3},
+        )
+        s.add(study)
+        s.flush()
+        participants = [models.Participant(code=f"E{i:05d}") for i in range(n_sessions)]
+        s.add_all(participants)
+        s.flush()
+        sessions = [
+            models.Session(
+                study_id=study.id,
+                participant_id=p.id,
+                status="completed",
+                protocol=study.protocol,
+                action_space=study.action_space,
+                policy_name="ucb1-tuned",
+                policy_params={},
+                seed=i,
+                human_source="external",
+                pace="fast",
+                scoring_params=study.scoring_params,
+                e_max=300.0,
+                protocol_state={},
+                finished_at=now,
+            )
+            for i, p in enumerate(participants)
+        ]
+        s.add_all(sessions)
+        s.flush()
+        rows = []
+        for sess in sessions:
+            x = rng.uniform(0, 1, (n_trials, 7))
+            for k in range(n_trials):
+                rows.append(
+                    {
+                        "session_id": sess.id,
+                        "number": k + 1,
+                        "phase": "priming" if k < 12 else "learning",
+                        "arm": k % 12,
+                        "beta": 0.5236,
+                        "distance": 0.3,
+                        "duration": 5.0,
+                        "source": "signals",
+                        "tau_raw": float(x[k, 0]),
+                        "tau": float(x[k, 0]),
+                        "mean_attention": float(x[k, 1]),
+                        "min_posture": float(x[k, 2]),
+                        "t_min_posture": 1.5,
+                        "energy": 100.0 * float(x[k, 3]),
+                        "energy_cost_raw": float(x[k, 4]),
+                        "c_cognitive": float(x[k, 5]),
+                        "c_physical": float(x[k, 2]),
+                        "c_energy": float(x[k, 4]),
+                        "reward": float(x[k, 6]),
+                        "weights": [1 / 3, 1 / 3, 1 / 3],
+                        "finished_at": now,
+                    }
+                )
+        s.execute(models.Trial.__table__.insert(), rows)
+        s.commit()
+        return study.id
+
+
+def bench_export(c: httpx.Client, study_id: int, n_rows: int) -> None:
+    t0 = time.perf_counter()
+    size = 0
+    lines = 0
+    with c.stream("GET", f"/api/export/studies/{study_id}.csv") as r:
+        r.raise_for_status()
+        for chunk in r.iter_bytes():
+            size += len(chunk)
+            lines += chunk.count(b"\n")
+    dt = time.perf_counter() - t0
+    assert lines == n_rows + 1, (lines, n_rows)
+    print(f"CSV export of {n_rows:,} trial rows ({size / 2**20:.1f} MiB): {dt:.2f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--database-url", default=None)
+    ap.add_argument("--posts", type=int, default=400)
+    ap.add_argument("--sessions", type=int, default=1000)
+    ap.add_argument("--trials", type=int, default=50)
+    args = ap.parse_args()
+    tmp = tempfile.TemporaryDirectory()
+    url = args.database_url or f"sqlite:///{tmp.name}/bench.db"
+    db = Database(url)
+    migrate.upgrade(db.engine)
+    create_user(db, Passwords(), USER, PASSWORD)
+    study_id = fill_study(db, args.sessions, args.trials)
+    port = free_port()
+    proc = start_server(url, port)
+    try:
+        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120) as c:
+            c.post(
+                "/api/auth/login", json={"username": USER, "password": PASSWORD}
+            ).raise_for_status()
+            bench_post(c, args.posts, 60.0, "60hz", proc.pid)
+            bench_post(c, max(50, args.posts // 8), 1000.0, "1khz", proc.pid)
+            bench_export(c, study_id, args.sessions * args.trials)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+        db.dispose()
+        tmp.cleanup()
+
+
+if __name__ == "__main__":
+    main()

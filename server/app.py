@@ -1,0 +1,96 @@
+"""The app factory: `create_app(settings)` -> a FastAPI app with everything injected.
+
+Start-up (lifespan) applies the migrations (`alembic upgrade head`) and lets the session
+runner resume the sessions a previous process left running; shutdown stops the workers
+between frames (their sessions stay running, to be resumed next time) and closes the engine.
+"""
+
+from __future__ import annotations
+
+import gc
+from collections.abc import AsyncIterator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.concurrency import run_in_threadpool
+
+from server.body_limit import BodyLimitMiddleware
+from server.db import migrate
+from server.db.engine import Database
+from server.deps import AppContext
+from server.environments import EnvironmentFactory, resolve_factory
+from server.errors import install_handlers
+from server.pubsub import EventHub
+from server.rate_limit import LoginLimiter
+from server.routes import api_router, ws
+from server.runner import SessionRunner
+from server.security import Passwords
+from server.settings import Settings
+
+
+def create_app(
+    settings: Settings | None = None,
+    *,
+    environment_factory: EnvironmentFactory | None = None,
+) -> FastAPI:
+    """Build the app.
+
+    Args:
+        settings: server settings (default: read from the environment).
+        environment_factory: builds the TrialEnvironment of a synthetic session from its
+            SessionConfig (default: `server.environments.resolve_factory(settings)`).
+    """
+    settings = settings if settings is not None else Settings()
+    database = Database(
+        settings.database_url,
+        busy_timeout_ms=settings.sqlite_busy_timeout_ms,
+        sqlite_synchronous=settings.sqlite_synchronous,
+    )
+    hub = EventHub(settings.ws_queue_size)
+    runner = SessionRunner(
+        database,
+        hub,
+        environment_factory if environment_factory is not None else resolve_factory(settings),
+        shutdown_grace_s=settings.shutdown_grace_s,
+    )
+    ctx = AppContext(
+        settings=settings,
+        database=database,
+        hub=hub,
+        runner=runner,
+        passwords=Passwords(
+            settings.argon2_time_cost, settings.argon2_memory_kib, settings.argon2_parallelism
+        ),
+        limiter=LoginLimiter(settings.login_max_failures, settings.login_window_s),
+        background=ThreadPoolExecutor(max_workers=2, thread_name_prefix="cohand-bg"),
+    )
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        await run_in_threadpool(migrate.upgrade, database.engine)
+        await run_in_threadpool(runner.recover)
+        # Everything alive now (modules, models, schemas) lives as long as the server: keep it
+        # out of the cyclic collector's full passes, which otherwise add tens of ms to the
+        # occasional request that triggers one.
+        gc.collect()
+        gc.freeze()
+        try:
+            yield
+        finally:
+            await run_in_threadpool(runner.shutdown)
+            ctx.background.shutdown(wait=True)
+            database.dispose()
+
+    app = FastAPI(
+        title="cohand",
+        summary="Lab console for adaptive robot-to-human handovers",
+        version="0.1.0",
+        lifespan=lifespan,
+    )
+    app.state.ctx = ctx
+    install_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.include_router(api_router(), prefix="/api")
+    app.include_router(ws.router)
+    return app

@@ -1,0 +1,123 @@
+"""FastAPI dependencies: the app's context, database sessions and the logged-in experimenter.
+
+Nothing is global: `create_app` puts one `AppContext` on ``app.state.ctx`` and every route
+reaches the settings, database, runner and hub through it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from concurrent.futures import Executor
+from dataclasses import dataclass
+from typing import Annotated
+
+from fastapi import Depends, HTTPException, Request
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+from starlette.requests import HTTPConnection
+
+from server import audit
+from server.db import models
+from server.db.base import utcnow
+from server.db.engine import Database
+from server.pubsub import EventHub
+from server.rate_limit import LoginLimiter
+from server.runner import SessionRunner
+from server.security import Passwords, hash_token
+from server.settings import Settings
+
+COOKIE_NAME = "cohand_session"
+
+
+@dataclass
+class AppContext:
+    settings: Settings
+    database: Database
+    hub: EventHub
+    runner: SessionRunner
+    passwords: Passwords
+    limiter: LoginLimiter
+    background: Executor  # CPU work that releases the GIL (zlib), off the request thread
+
+
+@dataclass(frozen=True)
+class Principal:
+    """The experimenter behind a request."""
+
+    user_id: int
+    username: str
+    auth_session_id: int
+
+    @property
+    def actor(self) -> audit.Actor:
+        return audit.Actor.user(self.user_id, self.username)
+
+
+def context_of(conn: HTTPConnection) -> AppContext:
+    ctx: AppContext = conn.app.state.ctx
+    return ctx
+
+
+def get_ctx(request: Request) -> AppContext:
+    return context_of(request)
+
+
+Ctx = Annotated[AppContext, Depends(get_ctx)]
+
+
+def get_write_db(ctx: Ctx) -> Iterator[Session]:
+    """A session whose transaction takes the write lock at BEGIN (SQLite). Handlers commit
+    explicitly at the end; anything not committed is rolled back when the request ends."""
+    db = ctx.database.write()
+    try:
+        yield db
+    finally:
+        db.close()
+
+
+def get_read_db(ctx: Ctx) -> Iterator[Session]:
+    db = ctx.database.read()
+    try:
+        yield db
+    finally:
+        db.close()
+
+
+WriteDB = Annotated[Session, Depends(get_write_db)]
+ReadDB = Annotated[Session, Depends(get_read_db)]
+
+
+def token_from(conn: HTTPConnection) -> str | None:
+    """The login token: ``Authorization: Bearer`` first, else the session cookie."""
+    header = conn.headers.get("authorization")
+    if header:
+        scheme, _, value = header.partition(" ")
+        if scheme.lower() == "bearer" and value.strip():
+            return value.strip()
+        return None
+    return conn.cookies.get(COOKIE_NAME) or None
+
+
+def principal_for(database: Database, token: str | None) -> Principal | None:
+    """Look a login token up (hash, expiry, active user); None if it is not valid."""
+    if not token:
+        return None
+    with database.read() as db:
+        row = db.execute(
+            select(models.AuthSession).where(models.AuthSession.token_hash == hash_token(token))
+        ).scalar_one_or_none()
+        if row is None or row.expires_at <= utcnow() or not row.user.is_active:
+            return None
+        return Principal(row.user_id, row.user.username, row.id)
+
+
+def current_user(request: Request, ctx: Ctx) -> Principal:
+    principal = principal_for(ctx.database, token_from(request))
+    if principal is None:
+        raise HTTPException(
+            status_code=401, detail="not logged in", headers={"WWW-Authenticate": "Bearer"}
+        )
+    return principal
+
+
+CurrentUser = Annotated[Principal, Depends(current_user)]

@@ -1,0 +1,86 @@
+"""Where synthetic sessions get their trial environment.
+
+`resolve_factory(settings)` returns the factory the runner uses: the one named by
+``COHAND_ENVIRONMENT_FACTORY`` ("package.module:callable", e.g. a lab's own environment), else
+cohand's MuJoCo simulation with a synthetic participant (`simulated_environment`). The
+simulation is imported only when a synthetic session runs, so a server that only serves
+external labs never loads MuJoCo.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from experiment.actions import Action
+from experiment.metrics import JointRange
+from experiment.sim.interfaces import FrameHook, Pace, TrialEnvironment, TrialOutcome
+from server.session_config import SessionConfig
+from server.settings import Settings
+
+EnvironmentFactory = Callable[[SessionConfig], TrialEnvironment]
+
+
+def load_factory(path: str) -> EnvironmentFactory:
+    """Import "package.module:callable"."""
+    module_name, _, attr = path.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"environment_factory: cannot import {module_name!r} ({exc})") from None
+    factory: Any = getattr(module, attr, None)
+    if not callable(factory):
+        raise ValueError(f"environment_factory: {path!r} is not a callable")
+    return factory  # type: ignore[no-any-return]
+
+
+def resolve_factory(settings: Settings) -> EnvironmentFactory:
+    if settings.environment_factory:
+        return load_factory(settings.environment_factory)
+    return simulated_environment
+
+
+class _PersonEnvironment:
+    """A SimulatedEnvironment plus the synthetic person's own ranges of motion, which the
+    runner scores the session with (`server.runner.ScoringRanges`)."""
+
+    def __init__(self, env: TrialEnvironment, ranges: Mapping[str, JointRange]) -> None:
+        self._env = env
+        self._ranges = dict(ranges)
+
+    def calibrate_e_max(self) -> float:
+        return self._env.calibrate_e_max()
+
+    def run_trial(
+        self, trial: int, action: Action, *, pace: Pace = "fast", on_frame: FrameHook | None = None
+    ) -> TrialOutcome:
+        return self._env.run_trial(trial, action, pace=pace, on_frame=on_frame)
+
+    def scoring_ranges(self) -> Mapping[str, JointRange]:
+        return dict(self._ranges)
+
+
+def simulated_environment(config: SessionConfig) -> TrialEnvironment:
+    """cohand's simulation: the built-in Panda in the default scene and a synthetic participant
+    drawn from the session's profile and seed, with preferences spanning the session's grid
+    (experiment.sim)."""
+    from experiment.sim.environment import SimulatedEnvironment
+    from experiment.sim.human_source import SyntheticHumanSource
+    from experiment.sim.participant import ParticipantConfig, SyntheticParticipant
+    from experiment.sim.robot_backend import SimRobotBackend
+    from experiment.sim.scene_config import SceneConfig
+
+    if config.human.kind != "synthetic" or config.human.seed is None:
+        raise ValueError("human: the simulation needs a synthetic person with a seed")
+    scene = SceneConfig()
+    person = SyntheticParticipant.draw(
+        config.human.seed,
+        config.human.profile or "typical",
+        config=ParticipantConfig.for_action_space(config.action_space),
+        label=config.participant_code,
+    )
+    env = SimulatedEnvironment(
+        scene, SimRobotBackend(scene), SyntheticHumanSource(person, scene), config.action_space
+    )
+    return _PersonEnvironment(env, person.ranges())

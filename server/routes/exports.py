@@ -1,0 +1,82 @@
+"""`GET /api/export/sessions/{id}.csv|.json` and `/api/export/studies/{id}.csv|.json`.
+
+Streamed (see server.exports for the formats). Each export is written to the audit trail
+before the first byte goes out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+from fastapi import APIRouter
+from fastapi.responses import StreamingResponse
+
+from server import audit, exports
+from server.db import models
+from server.deps import Ctx, CurrentUser, Principal, WriteDB
+from server.errors import not_found
+
+router = APIRouter(prefix="/export", tags=["exports"])
+
+_MEDIA = {"csv": "text/csv; charset=utf-8", "json": "application/json"}
+
+
+def _stream(body: Iterator[bytes], fmt: str, filename: str) -> StreamingResponse:
+    return StreamingResponse(
+        body,
+        media_type=_MEDIA[fmt],
+        headers={"Content-Disposition": f'attachment; filename="{filename}"'},
+    )
+
+
+def _log(
+    db: WriteDB, user: Principal, kind: str, target_type: str, target_id: int, fmt: str
+) -> None:
+    audit.record(db, user.actor, kind, target_type=target_type, target_id=target_id, format=fmt)
+    db.commit()
+
+
+@router.get("/sessions/{session_id}.csv", response_class=StreamingResponse)
+def export_session_csv(
+    session_id: int, user: CurrentUser, ctx: Ctx, db: WriteDB
+) -> StreamingResponse:
+    if db.get(models.Session, session_id) is None:
+        raise not_found("session", session_id)
+    _log(db, user, "export.session", "session", session_id, "csv")
+    return _stream(
+        exports.csv_rows(ctx.database, session_id=session_id),
+        "csv",
+        f"cohand-session-{session_id}.csv",
+    )
+
+
+@router.get("/sessions/{session_id}.json", response_class=StreamingResponse)
+def export_session_json(
+    session_id: int, user: CurrentUser, ctx: Ctx, db: WriteDB
+) -> StreamingResponse:
+    if db.get(models.Session, session_id) is None:
+        raise not_found("session", session_id)
+    _log(db, user, "export.session", "session", session_id, "json")
+    return _stream(
+        exports.session_json(ctx.database, session_id), "json", f"cohand-session-{session_id}.json"
+    )
+
+
+@router.get("/studies/{study_id}.csv", response_class=StreamingResponse)
+def export_study_csv(study_id: int, user: CurrentUser, ctx: Ctx, db: WriteDB) -> StreamingResponse:
+    if db.get(models.Study, study_id) is None:
+        raise not_found("study", study_id)
+    _log(db, user, "export.study", "study", study_id, "csv")
+    return _stream(
+        exports.csv_rows(ctx.database, study_id=study_id), "csv", f"cohand-study-{study_id}.csv"
+    )
+
+
+@router.get("/studies/{study_id}.json", response_class=StreamingResponse)
+def export_study_json(study_id: int, user: CurrentUser, ctx: Ctx, db: WriteDB) -> StreamingResponse:
+    if db.get(models.Study, study_id) is None:
+        raise not_found("study", study_id)
+    _log(db, user, "export.study", "study", study_id, "json")
+    return _stream(
+        exports.study_json(ctx.database, study_id), "json", f"cohand-study-{study_id}.json"
+    )

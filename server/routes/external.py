@@ -1,0 +1,300 @@
+"""External mode, for a lab's own robot and sensors.
+
+- `GET /api/sessions/{id}/next`: the next trial's number (1-based) and action; the same answer
+  until that trial is posted (the policy's choice is re-derived from the stored state).
+- `POST /api/sessions/{id}/trials/{n}`: that trial's raw signals (TrialSignals fields) or its
+  three scores; answers with the full TrialMetrics and the next action. Posting trial n again
+  with the same body (the same bytes, or the same JSON value) gives the same answer; with a
+  different body, 409.
+
+The body is validated by pydantic-core straight from the bytes (several times faster than the
+`json` module on 60 Hz series) in the thread pool; the posted bytes themselves are what is
+stored (compressed) as the trial's raw signals, and their SHA-256 recognises a re-post.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from concurrent.futures import Future
+from dataclasses import dataclass
+from typing import Annotated, Any
+
+import pydantic_core
+from fastapi import APIRouter, HTTPException, Path, Request
+from fastapi.concurrency import run_in_threadpool
+from pydantic import ValidationError
+from sqlalchemy import select
+
+from experiment.protocol import ProtocolConfig, SessionStatus
+from experiment.signals import TrialSignals
+from server import session_store
+from server.db import models
+from server.db.codec import compress_json, decode_signals_dict
+from server.deps import AppContext, Ctx, CurrentUser, Principal, ReadDB
+from server.errors import conflict, invalid, invalid_from, invalid_many, not_found
+from server.routes.sessions import get_session
+from server.schemas.common import ActionOut
+from server.schemas.external import SCORE_FIELDS, ScoresBody, SignalsBody, TrialAnswer
+from server.schemas.sessions import NextTrialOut
+from server.session_store import load_engine
+from server.views import metrics_out
+
+router = APIRouter(prefix="/sessions", tags=["external mode"])
+
+
+@dataclass(frozen=True)
+class ParsedTrial:
+    """A checked trial body: `signals` for raw signals, else `scores`; `data` is the JSON value."""
+
+    data: dict[str, Any]
+    raw: bytes
+    sha256: str
+    signals: TrialSignals | None
+    scores: ScoresBody | None
+
+    @property
+    def kind(self) -> str:
+        return "signals" if self.signals is not None else "scores"
+
+
+def _422(exc: ValidationError) -> HTTPException:
+    return invalid_many(
+        [
+            {"type": e["type"], "loc": ["body", *e["loc"]], "msg": e["msg"]}
+            for e in exc.errors(include_input=False, include_url=False)
+        ]
+    )
+
+
+_SIGNAL_FIELDS = frozenset(SignalsBody.model_fields)
+
+
+def _signals(data: dict[str, Any]) -> TrialSignals:
+    """TrialSignals from a JSON object, checked by the science core itself (shapes, finite
+    values, increasing times). When it refuses, pydantic's schema names the field if it can
+    (wrong type, missing or unknown field), else the core's message does."""
+    if set(data) <= _SIGNAL_FIELDS:
+        try:
+            return TrialSignals.from_dict(data)
+        except (ValueError, TypeError) as exc:
+            problem: Exception = exc
+    else:
+        problem = ValueError("body: unknown field")
+    try:
+        SignalsBody.model_validate(data)
+    except ValidationError as exc:
+        raise _422(exc) from None
+    if isinstance(problem, ValueError):
+        raise invalid_from(problem, ["body"]) from None
+    raise invalid(["body"], str(problem)) from None
+
+
+def parse_trial_body(raw: bytes) -> ParsedTrial:
+    """Bytes -> raw signals or three scores, checked (422 with the field's path otherwise).
+
+    The JSON is parsed by pydantic-core (NaN and infinities refused) and the signals are
+    checked by `TrialSignals` itself, the fast path for the large bodies; the pydantic schema
+    (`SignalsBody`, `ScoresBody`) explains what is wrong when a body is refused.
+    """
+    if not raw:
+        raise invalid(["body"], "expected a JSON object: raw signals or the three scores")
+    try:
+        data = pydantic_core.from_json(raw, allow_inf_nan=False)
+    except ValueError as exc:
+        raise invalid(["body"], f"JSON decode error: {exc}") from None
+    if not isinstance(data, dict):
+        raise invalid(["body"], "expected a JSON object: raw signals or the three scores")
+    sha = hashlib.sha256(raw).hexdigest()
+    if any(k in data for k in SCORE_FIELDS):
+        try:
+            scores = ScoresBody.model_validate(data)
+        except ValidationError as exc:
+            raise _422(exc) from None
+        return ParsedTrial(data, raw, sha, None, scores)
+    return ParsedTrial(data, raw, sha, _signals(data), None)
+
+
+def same_body(trial: models.Trial, parsed: ParsedTrial) -> bool:
+    """Whether a re-posted body says the same as the one trial `trial` was stored from.
+
+    Identical bytes are the same body; otherwise the two are compared as JSON values, so key
+    order, spacing and number spelling (1 vs 1.0) do not matter.
+    """
+    if trial.request_sha256 == parsed.sha256:
+        return True
+    if parsed.kind != trial.source:
+        return False
+    if parsed.scores is not None:
+        return (trial.c_cognitive, trial.c_physical, trial.c_energy) == (
+            parsed.scores.c_cognitive,
+            parsed.scores.c_physical,
+            parsed.scores.c_energy,
+        )
+    return trial.signals is not None and decode_signals_dict(trial.signals) == parsed.data
+
+
+def _require_external(row: models.Session) -> None:
+    if row.human_source != "external":
+        raise conflict(
+            f"session {row.id} is {row.human_source}: its trials come from the session runner"
+        )
+
+
+def _next_out(session_id: int, engine: Any) -> NextTrialOut | None:
+    planned = engine.next()
+    if planned is None:
+        return None
+    return NextTrialOut(
+        session_id=session_id,
+        trial=planned.trial,
+        phase=planned.phase.value,
+        action=ActionOut.of(planned.action),
+    )
+
+
+@router.get("/{session_id}/next", response_model=NextTrialOut)
+def next_trial(session_id: int, user: CurrentUser, db: ReadDB) -> NextTrialOut:
+    row = get_session(db, session_id)
+    _require_external(row)
+    if row.status != SessionStatus.RUNNING.value:
+        raise conflict(f"session {row.id} is {row.status}, not running")
+    out = _next_out(row.id, load_engine(db, row))
+    if out is None:  # pragma: no cover - a running protocol always has a next trial
+        raise conflict(f"session {row.id} has no trial left")
+    return out
+
+
+def _answer(
+    row: models.Session, trial: models.Trial, next_out: NextTrialOut | None, n_trials: int
+) -> TrialAnswer:
+    return TrialAnswer(
+        session_id=row.id,
+        trial=trial.number,
+        phase=trial.phase,
+        arm=trial.arm,
+        source=trial.source,
+        metrics=metrics_out(trial),
+        weights=list(trial.weights),
+        status=(
+            SessionStatus.COMPLETED.value
+            if trial.number == n_trials
+            else SessionStatus.RUNNING.value
+        ),
+        next=next_out,
+    )
+
+
+def _record(
+    ctx: AppContext,
+    user: Principal,
+    session_id: int,
+    number: int,
+    parsed: ParsedTrial,
+    compressed: Future[bytes],
+) -> TrialAnswer:
+    with ctx.database.write() as db:
+        row = session_store.lock_session(db, session_id)
+        if row is None:
+            raise not_found("session", session_id)
+        _require_external(row)
+        n_trials = ProtocolConfig.from_dict(row.protocol).n_trials
+        if number > n_trials:
+            raise not_found(f"trial {number} (the protocol has 1..{n_trials}) of session", row.id)
+        existing = db.execute(
+            select(models.Trial).where(
+                models.Trial.session_id == row.id, models.Trial.number == number
+            )
+        ).scalar_one_or_none()
+        if existing is not None:
+            if not same_body(existing, parsed):
+                raise conflict(f"trial {number} is already recorded with a different body")
+            engine = load_engine(db, row, after_trial=number)
+            return _answer(row, existing, _next_out(row.id, engine), n_trials)
+        if row.status != SessionStatus.RUNNING.value:
+            raise conflict(f"session {row.id} is {row.status}, not running")
+        engine = load_engine(db, row)
+        expected = engine.protocol.next_trial
+        if number != expected:
+            raise conflict(f"trials are posted in order: the next one is {expected}")
+        try:
+            if parsed.signals is not None:
+                if engine.scoring is None:
+                    raise conflict(
+                        f"session {row.id} has no E_max, so raw signals cannot be scored; "
+                        "create the session with human_source.e_max or post the three scores"
+                    )
+                result = engine.complete(number, parsed.signals)
+                blob: bytes | None = compressed.result()
+            else:
+                scores = parsed.scores
+                assert scores is not None
+                result = engine.complete_scores(
+                    number, scores.c_cognitive, scores.c_physical, scores.c_energy
+                )
+                blob = None
+        except HTTPException:
+            raise
+        except ValueError as exc:
+            raise invalid_from(exc, ["body"]) from None
+        trial = session_store.record_result(
+            db,
+            row,
+            engine,
+            result,
+            user.actor,
+            source=parsed.kind,
+            signals_blob=blob,
+            request_sha256=parsed.sha256,
+        )
+        next_out = _next_out(row.id, engine)
+        db.commit()
+        answer = _answer(row, trial, next_out, n_trials)
+        counts = [int(c) for c in engine.policy.counts]
+        payload = session_store.trial_payload(
+            row, trial, counts, session_store.finite_or_none(result.index_values)
+        )
+        status = session_store.status_payload(row) if row.status != "running" else None
+    ctx.hub.publish(session_id, payload)
+    if status is not None:
+        ctx.hub.publish(session_id, status)
+    return answer
+
+
+_BODY_DOC = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "application/json": {
+                "schema": {
+                    "oneOf": [
+                        SignalsBody.model_json_schema(ref_template="#/components/schemas/{model}"),
+                        ScoresBody.model_json_schema(ref_template="#/components/schemas/{model}"),
+                    ]
+                }
+            }
+        },
+    }
+}
+
+
+@router.post("/{session_id}/trials/{number}", response_model=TrialAnswer, openapi_extra=_BODY_DOC)
+async def post_trial(
+    session_id: int,
+    number: Annotated[int, Path(ge=1, description="1-based trial number")],
+    request: Request,
+    user: CurrentUser,
+    ctx: Ctx,
+) -> TrialAnswer:
+    raw = await request.body()
+    return await run_in_threadpool(_post, ctx, user, session_id, number, raw)
+
+
+def _post(
+    ctx: AppContext, user: Principal, session_id: int, number: int, raw: bytes
+) -> TrialAnswer:
+    # zlib releases the GIL: compress the raw signals while the body is validated and scored.
+    blob = ctx.background.submit(compress_json, raw)
+    try:
+        return _record(ctx, user, session_id, number, parse_trial_body(raw), blob)
+    finally:
+        blob.cancel()

@@ -1,0 +1,129 @@
+"""Sessions: creation (what a session fixes), state changes, trials and policy history."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, Field
+
+from server.schemas.common import ActionOut, StrictModel
+from server.schemas.studies import ActionSpaceIn, PolicyIn, ProtocolIn, ScoringIn
+
+MAX_SEED = 2**63 - 1
+
+
+class SyntheticSourceIn(StrictModel):
+    """A simulated person run by the server (DESIGN §5)."""
+
+    kind: Literal["synthetic"]
+    profile: Literal["typical", "over_focused", "distracted"] = "typical"
+    seed: int = Field(ge=0, le=MAX_SEED)
+
+
+class ExternalSourceIn(StrictModel):
+    """A lab's own robot and sensors post every trial (`/next`, `/trials/{n}`).
+
+    e_max: the lab's E_max (J, Eq. 13), needed to score raw signals; a lab that posts its
+    three scores only may leave it out.
+    """
+
+    kind: Literal["external"]
+    e_max: float | None = Field(default=None, gt=0.0)
+
+
+HumanSourceIn = Annotated[SyntheticSourceIn | ExternalSourceIn, Field(discriminator="kind")]
+
+
+class SessionCreate(StrictModel):
+    """Protocol, grid, policy and scoring default to the study's. `seed` seeds the policy
+    (drawn at random and stored when left out). `pace`: "fast" runs synthetic trials as fast as
+    possible, "realtime" at the wall clock."""
+
+    study_id: int
+    participant_id: int
+    human_source: HumanSourceIn
+    seed: int | None = Field(default=None, ge=0, le=MAX_SEED)
+    pace: Literal["fast", "realtime"] = "fast"
+    protocol: ProtocolIn | None = None
+    action_space: ActionSpaceIn | None = None
+    policy: PolicyIn | None = None
+    scoring: ScoringIn | None = None
+
+
+class AbortIn(StrictModel):
+    reason: str = Field(min_length=1, max_length=2000)
+
+
+class SessionOut(BaseModel):
+    id: int
+    study_id: int
+    participant_id: int
+    participant_code: str
+    status: str
+    pending_action: str | None
+    protocol: dict[str, int]
+    action_space: dict[str, list[float]]
+    policy: dict[str, Any]
+    seed: int
+    human_source: dict[str, Any]
+    pace: str
+    scoring: dict[str, Any] | None
+    scoring_params: dict[str, Any]
+    e_max: float | None
+    completed_trials: int
+    next_trial: int | None
+    abort_reason: str | None
+    last_error: str | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+class MetricsOut(BaseModel):
+    """TrialMetrics (experiment.metrics). Null where a lab posted only its three scores."""
+
+    tau_raw: float | None
+    tau: float | None
+    mean_attention: float | None
+    min_posture: float | None
+    t_min_posture: float | None
+    energy: float | None
+    energy_cost_raw: float | None
+    c_cognitive: float
+    c_physical: float
+    c_energy: float
+    reward: float
+
+
+class TrialOut(BaseModel):
+    """One stored trial (1-based `number`); raw signals via `/trials/{n}/signals` or exports."""
+
+    number: int
+    phase: str
+    arm: int
+    beta: float
+    distance: float
+    duration: float
+    source: str
+    metrics: MetricsOut
+    weights: list[float]
+    started_at: datetime | None
+    finished_at: datetime
+
+
+class PolicySnapshotOut(BaseModel):
+    """Index values Q_t of every arm after a trial (null = +inf, an unplayed arm)."""
+
+    after_trial: int
+    index_values: list[float | None]
+    counts: list[int]
+
+
+class NextTrialOut(BaseModel):
+    """The next trial to run (1-based) and its action."""
+
+    session_id: int
+    trial: int
+    phase: str
+    action: ActionOut

@@ -1,0 +1,310 @@
+"""A session's state in the database, and the transactions that move it.
+
+A session's learning state is split over two rows, always written together:
+
+- `Session.protocol_state`: `SessionProtocol.state_dict()` (status, rewards, history);
+- the newest `PolicySnapshot` (after the last recorded trial; `after_trial` = 0 before any).
+
+`load_engine` rebuilds an `experiment.session.SessionEngine` from them, so whoever records the
+next trial (the runner's worker, or the external-mode route) makes exactly the choice an
+uninterrupted run would make. `record_result` adds the trial, the snapshot after it, the new
+protocol state and an audit event to the caller's transaction: one commit stores all of it.
+
+Callers lock the session row first with `lock_session` (``SELECT ... FOR UPDATE`` on
+PostgreSQL; SQLite write sessions hold the database write lock from BEGIN).
+"""
+
+from __future__ import annotations
+
+import math
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session as DBSession
+from sqlalchemy.orm import lazyload
+
+from experiment.actions import ActionSpace
+from experiment.metrics import ScoringConfig, validate_weights
+from experiment.policies.base import Policy
+from experiment.policies.registry import policy_from_state
+from experiment.protocol import SessionProtocol, SessionStatus
+from experiment.session import SessionEngine, TrialResult
+from server import audit
+from server.db import models
+from server.db.base import utcnow
+
+
+class InconsistentSessionError(RuntimeError):
+    """The stored protocol state and policy snapshots disagree (never expected)."""
+
+
+def lock_session(db: DBSession, session_id: int) -> models.Session | None:
+    """The session row, locked for update for the rest of the transaction (None if unknown)."""
+    stmt = (
+        select(models.Session)
+        .where(models.Session.id == session_id)
+        .options(lazyload(models.Session.study), lazyload(models.Session.participant))
+        .with_for_update(of=models.Session)
+        .execution_options(populate_existing=True)
+    )
+    return db.execute(stmt).unique().scalar_one_or_none()
+
+
+def latest_snapshot(db: DBSession, session_id: int) -> models.PolicySnapshot:
+    stmt = (
+        select(models.PolicySnapshot)
+        .where(models.PolicySnapshot.session_id == session_id)
+        .order_by(models.PolicySnapshot.after_trial.desc())
+        .limit(1)
+    )
+    snap = db.execute(stmt).scalar_one_or_none()
+    if snap is None:
+        raise InconsistentSessionError(f"session {session_id} has no policy snapshot")
+    return snap
+
+
+def snapshot_after(db: DBSession, session_id: int, after_trial: int) -> models.PolicySnapshot:
+    stmt = select(models.PolicySnapshot).where(
+        models.PolicySnapshot.session_id == session_id,
+        models.PolicySnapshot.after_trial == after_trial,
+    )
+    snap = db.execute(stmt).scalar_one_or_none()
+    if snap is None:
+        raise InconsistentSessionError(
+            f"session {session_id} has no snapshot after trial {after_trial}"
+        )
+    return snap
+
+
+def scoring_of(row: models.Session) -> ScoringConfig | None:
+    """The session's ScoringConfig, once E_max is known."""
+    return None if row.scoring is None else ScoringConfig.from_dict(row.scoring)
+
+
+def protocol_of(row: models.Session) -> SessionProtocol:
+    return SessionProtocol.from_state_dict(row.protocol_state)
+
+
+def load_engine(
+    db: DBSession, row: models.Session, *, after_trial: int | None = None
+) -> SessionEngine:
+    """The session's engine as of its last recorded trial (or as of `after_trial`, for
+    re-deriving an answer already given: the protocol is then replayed up to that trial)."""
+    protocol = protocol_of(row)
+    space = ActionSpace.from_dict(row.action_space)
+    if after_trial is None:
+        snap = latest_snapshot(db, row.id)
+        if snap.after_trial != protocol.completed_trials:
+            raise InconsistentSessionError(
+                f"session {row.id}: snapshot after trial {snap.after_trial} but "
+                f"{protocol.completed_trials} trials recorded"
+            )
+    else:
+        snap = snapshot_after(db, row.id, after_trial)
+        protocol = _protocol_until(protocol, after_trial)
+    return SessionEngine(space, policy_from_state(snap.state), protocol, scoring_of(row))
+
+
+def _protocol_until(protocol: SessionProtocol, n: int) -> SessionProtocol:
+    """A running protocol with the first `n` rewards of `protocol` recorded."""
+    replay = SessionProtocol(protocol.config)
+    replay.start()
+    for k, reward in enumerate(protocol.rewards[:n], start=1):
+        if replay.next_trial is None:
+            break
+        replay.record(k, reward)
+    return replay
+
+
+def finite_or_none(values: list[float]) -> list[float | None]:
+    """Index values for JSON: +inf (unplayed arm) and NaN become null."""
+    return [float(x) if math.isfinite(x) else None for x in values]
+
+
+def add_snapshot(
+    db: DBSession, session_id: int, after_trial: int, policy: Policy
+) -> models.PolicySnapshot:
+    snap = models.PolicySnapshot(
+        session_id=session_id,
+        after_trial=after_trial,
+        state=policy.state_dict(),
+        index_values=finite_or_none(policy.index_values()),
+        counts=[int(c) for c in policy.counts],
+    )
+    db.add(snap)
+    return snap
+
+
+def store_protocol(row: models.Session, protocol: SessionProtocol, now: datetime) -> None:
+    """Write the protocol's state and status into the row, with the matching timestamps."""
+    row.protocol_state = protocol.state_dict()
+    row.status = protocol.status.value
+    row.updated_at = now
+    if protocol.status is SessionStatus.RUNNING and row.started_at is None:
+        row.started_at = now
+    if protocol.status in (SessionStatus.COMPLETED, SessionStatus.ABORTED):
+        row.finished_at = now
+        row.pending_action = None
+
+
+def transition(
+    db: DBSession,
+    row: models.Session,
+    action: str,
+    actor: audit.Actor,
+    *,
+    reason: str | None = None,
+) -> SessionProtocol:
+    """Apply start/pause/resume/abort to the stored protocol (ProtocolError if illegal)."""
+    protocol = protocol_of(row)
+    before = protocol.status
+    if action == "abort":
+        protocol.abort(reason or "")
+    else:
+        getattr(protocol, action)()
+    if action == "pause":
+        row.pending_action = None
+    store_protocol(row, protocol, utcnow())
+    audit.record(
+        db,
+        actor,
+        f"session.{action}",
+        target_type="session",
+        target_id=row.id,
+        status_from=before.value,
+        status_to=protocol.status.value,
+        **({"reason": protocol.abort_reason} if action == "abort" else {}),
+    )
+    return protocol
+
+
+def record_result(
+    db: DBSession,
+    row: models.Session,
+    engine: SessionEngine,
+    result: TrialResult,
+    actor: audit.Actor,
+    *,
+    source: str,
+    signals_blob: bytes | None,
+    request_sha256: str | None = None,
+    started_at: datetime | None = None,
+) -> models.Trial:
+    """Add one finished trial, the policy state after it and the new protocol state."""
+    now = utcnow()
+    m = result.metrics
+    trial = models.Trial(
+        session_id=row.id,
+        number=result.trial,
+        phase=result.phase.value,
+        arm=result.action.index,
+        beta=result.action.beta,
+        distance=result.action.distance,
+        duration=result.action.duration,
+        source=source,
+        signals=signals_blob,
+        tau_raw=None if m is None else m.tau_raw,
+        tau=None if m is None else m.tau,
+        mean_attention=None if m is None else m.mean_attention,
+        min_posture=None if m is None else m.min_posture,
+        t_min_posture=None if m is None else m.t_min_posture,
+        energy=None if m is None else m.energy,
+        energy_cost_raw=None if m is None else m.energy_cost_raw,
+        c_cognitive=result.scores["c_cognitive"],
+        c_physical=result.scores["c_physical"],
+        c_energy=result.scores["c_energy"],
+        reward=result.reward,
+        weights=list(m.weights) if m is not None else _weights(row),
+        request_sha256=request_sha256,
+        started_at=started_at,
+        finished_at=now,
+    )
+    db.add(trial)
+    db.add(
+        models.PolicySnapshot(
+            session_id=row.id,
+            after_trial=result.trial,
+            state=result.policy_state,
+            index_values=finite_or_none(result.index_values),
+            counts=[int(c) for c in engine.policy.counts],
+        )
+    )
+    store_protocol(row, engine.protocol, now)
+    audit.record(
+        db,
+        actor,
+        "trial.recorded",
+        target_type="session",
+        target_id=row.id,
+        trial=result.trial,
+        arm=result.action.index,
+        reward=result.reward,
+    )
+    if engine.protocol.status is SessionStatus.COMPLETED:
+        audit.record(db, actor, "session.completed", target_type="session", target_id=row.id)
+    return trial
+
+
+def _weights(row: models.Session) -> list[float]:
+    return list(validate_weights(row.scoring_params.get("weights")))
+
+
+# ------------------------------------------------------------------------ published payloads
+def status_payload(row: models.Session) -> dict[str, Any]:
+    protocol = protocol_of(row)
+    return {
+        "type": "status",
+        "session_id": row.id,
+        "status": row.status,
+        "pending_action": row.pending_action,
+        "completed_trials": protocol.completed_trials,
+        "next_trial": protocol.next_trial,
+        "e_max": row.e_max,
+        "error": row.last_error,
+    }
+
+
+def trial_payload(
+    row: models.Session, trial: models.Trial, counts: list[int], index_values: list[float | None]
+) -> dict[str, Any]:
+    return {
+        "type": "trial",
+        "session_id": row.id,
+        "status": row.status,
+        "trial": trial_dict(trial),
+        "index_values": index_values,
+        "counts": counts,
+    }
+
+
+METRIC_COLUMNS: tuple[str, ...] = (
+    "tau_raw",
+    "tau",
+    "mean_attention",
+    "min_posture",
+    "t_min_posture",
+    "energy",
+    "energy_cost_raw",
+    "c_cognitive",
+    "c_physical",
+    "c_energy",
+    "reward",
+)
+
+
+def trial_dict(trial: models.Trial) -> dict[str, Any]:
+    """A trial row as plain data (no raw signals)."""
+    return {
+        "number": trial.number,
+        "phase": trial.phase,
+        "arm": trial.arm,
+        "beta": trial.beta,
+        "distance": trial.distance,
+        "duration": trial.duration,
+        "source": trial.source,
+        "metrics": {name: getattr(trial, name) for name in METRIC_COLUMNS},
+        "weights": list(trial.weights),
+        "started_at": None if trial.started_at is None else trial.started_at.isoformat(),
+        "finished_at": trial.finished_at.isoformat(),
+    }

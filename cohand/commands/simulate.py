@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import multiprocessing
 import os
 import sys
 import time
@@ -25,6 +26,14 @@ from experiment.study import (
     person_specs,
     run_person,
     summarise_study,
+)
+
+_BLAS_THREAD_VARS = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "BLIS_NUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
 )
 
 
@@ -118,7 +127,13 @@ def run(args: argparse.Namespace) -> int:
         jobs += [(name, i) for i in range(len(specs[name]))]
     progress = _Progress(len(jobs), args.quiet)
     results: dict[str, list[PersonResult | None]] = {n: [None] * len(specs[n]) for n in names}
-    with ProcessPoolExecutor(max_workers=min(args.jobs, len(jobs))) as pool:
+    # One BLAS thread per worker: the workers already fill the cores, and a fixed summation
+    # order keeps trials.csv byte-identical whatever machine runs it. Spawned workers import
+    # numpy afresh, so they see these settings.
+    for var in _BLAS_THREAD_VARS:
+        os.environ[var] = "1"
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(args.jobs, len(jobs)), mp_context=context) as pool:
         futures = {pool.submit(run_person, specs[n][i]): (n, i) for n, i in jobs}
         for fut in as_completed(futures):
             n, i = futures[fut]

@@ -1,0 +1,147 @@
+"""Fixtures for tests in a real browser: a `cohand serve` process and Debian's Chromium.
+
+Chromium is Debian's package at /usr/bin/chromium (`.ci/run` installs it with apt when absent);
+Playwright drives it, never downloading a browser of its own. Screenshots and other artefacts go
+to ./test-artifacts.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import httpx
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ARTIFACTS = ROOT / "test-artifacts"
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-default-apps",
+    "--no-first-run",
+    "--disable-quic",
+]
+USERNAME = "experimenter"
+PASSWORD = "a long test password"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@dataclass(frozen=True)
+class LiveServer:
+    """A running `cohand serve`: its page/API base URL and the live 3D view's URL."""
+
+    base_url: str
+    viewer_url: str
+    database_url: str
+    log: Path
+
+
+def _env(database_url: str) -> dict[str, str]:
+    return {
+        **os.environ,
+        "COHAND_DATABASE_URL": database_url,
+        # Cheap password hashing keeps log-ins fast in tests (never in production).
+        "COHAND_ARGON2_TIME_COST": "1",
+        "COHAND_ARGON2_MEMORY_KIB": "64",
+        "COHAND_ARGON2_PARALLELISM": "1",
+    }
+
+
+@pytest.fixture(scope="session")
+def live_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
+    work = tmp_path_factory.mktemp("live_server")
+    database_url = f"sqlite:///{work / 'cohand.db'}"
+    env = _env(database_url)
+    add = subprocess.run(
+        [sys.executable, "-m", "cohand", "user", "add", USERNAME, "--password-stdin"],
+        input=PASSWORD + "\n",
+        text=True,
+        capture_output=True,
+        env=env,
+        cwd=work,
+        timeout=120,
+    )
+    assert add.returncode == 0, add.stderr
+    port, viewer_port = free_port(), free_port()
+    log = work / "serve.log"
+    with log.open("ab") as out:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "cohand",
+                "serve",
+                "--port",
+                str(port),
+                "--viewer-port",
+                str(viewer_port),
+            ],
+            cwd=work,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+    base = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 120.0
+    while True:
+        if proc.poll() is not None:
+            raise AssertionError(f"cohand serve exited:\n{log.read_text()}")
+        try:
+            if httpx.get(f"{base}/openapi.json", timeout=2.0).status_code == 200:
+                break
+        except httpx.HTTPError:
+            pass
+        if time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError(f"cohand serve did not come up:\n{log.read_text()}")
+        time.sleep(0.1)
+    try:
+        yield LiveServer(base, f"http://127.0.0.1:{viewer_port}", database_url, log)
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[object]:
+    from playwright.sync_api import sync_playwright
+
+    assert Path(CHROMIUM).exists(), "Debian's chromium is not installed (apt install chromium)"
+    ARTIFACTS.mkdir(exist_ok=True)
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@pytest.fixture
+def page(browser: object) -> Iterator[object]:
+    """A page in a fresh browser context (own cookies), 1024×768 as on a lab tablet."""
+    context = browser.new_context(viewport={"width": 1024, "height": 768})  # type: ignore[attr-defined]
+    pg = context.new_page()
+    try:
+        yield pg
+    finally:
+        context.close()

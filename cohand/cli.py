@@ -14,7 +14,11 @@ from typing import NoReturn
 
 from cohand import __version__
 
-COMMAND_MODULES: tuple[str, ...] = ("server.commands", "cohand.commands.simulate")
+COMMAND_MODULES: tuple[str, ...] = (
+    "server.commands",
+    "server.rescore_command",
+    "cohand.commands.simulate",
+)
 
 
 class _Parser(argparse.ArgumentParser):

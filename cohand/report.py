@@ -1,8 +1,12 @@
-"""report.html for a synthetic study: the paper's figures as PNGs inside one self-contained page.
+"""The paper's figures as PNGs, and report.html for a synthetic study that holds them.
 
 Figures: learned vs stated preference per person (paper Fig. 6), learned-action vs other trials for
 each score (Figs. 4–5), reward per trial, arm selection counts. Degrees for β, cm for d, because a
 person reads them.
+
+`png_*` return PNG bytes (the server's results pages serve them); `fig_*` return the same PNG as
+base64 text for a data: URL (report.html). Figures are built with matplotlib's object API (no
+pyplot state), so several threads may draw at once.
 """
 
 from __future__ import annotations
@@ -14,10 +18,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from experiment.actions import PARAMETERS, ActionSpace
 
@@ -32,22 +33,40 @@ def _display(parameter: str, value: float) -> float:
     return value
 
 
-def _png(fig: Any) -> str:
+def _figure(width: float, height: float = 3.4) -> Figure:
+    return Figure(figsize=(width, height))
+
+
+def _png_bytes(fig: Figure) -> bytes:
     buf = io.BytesIO()
     # Fixed metadata keeps the bytes reproducible for a given figure.
     fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    return buf.getvalue()
 
 
-def fig_learned_vs_stated(persons: Sequence[Mapping[str, Any]], space: ActionSpace) -> str:
-    """Paper Fig. 6: learned value (red dot), weighted average (red cross), stated (blue circle)."""
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
+def _b64(png: bytes) -> str:
+    return base64.b64encode(png).decode("ascii")
+
+
+def png_learned_vs_stated(persons: Sequence[Mapping[str, Any]], space: ActionSpace) -> bytes:
+    """Paper Fig. 6: learned value (red dot), weighted average (red cross), stated (blue circle).
+
+    `persons`: one mapping per person with "learned" and "weighted_average" (parameter -> value,
+    SI units) and optionally "stated" (the same; a person who has not answered yet has none or
+    an incomplete one, and gets no blue circle there).
+    """
+    fig = _figure(12)
+    axes = fig.subplots(1, 3)
     x = list(range(1, len(persons) + 1))
     for ax, p in zip(axes, PARAMETERS, strict=True):
+        stated = [
+            (i, _display(p, s["stated"][p]))
+            for i, s in zip(x, persons, strict=True)
+            if p in (s.get("stated") or {})
+        ]
         ax.scatter(
-            x,
-            [_display(p, s["stated"][p]) for s in persons],
+            [i for i, _ in stated],
+            [y for _, y in stated],
             s=120,
             facecolors="none",
             edgecolors="tab:blue",
@@ -73,20 +92,29 @@ def fig_learned_vs_stated(persons: Sequence[Mapping[str, Any]], space: ActionSpa
         ax.set_ylabel(_LABEL[p])
     axes[0].legend(fontsize=7, loc="best")
     fig.tight_layout()
-    return _png(fig)
+    return _png_bytes(fig)
 
 
-def fig_learned_vs_other(
+def fig_learned_vs_stated(persons: Sequence[Mapping[str, Any]], space: ActionSpace) -> str:
+    return _b64(png_learned_vs_stated(persons, space))
+
+
+def png_learned_vs_other(
     rows: Sequence[Mapping[str, Any]], persons: Sequence[Mapping[str, Any]]
-) -> str:
-    """Paper Figs. 4–5: scores of trials that ran the learned action vs all other trials."""
+) -> bytes:
+    """Paper Figs. 4–5: scores of trials that ran the learned action vs all other trials.
+
+    `rows`: trials with "person", "arm", "c_cognitive", "c_physical", "c_energy", "reward";
+    `persons`: mappings with "person" and "learned_arm".
+    """
     learned = {s["person"]: s["learned_arm"] for s in persons}
     scores = {
         "human ergonomics\n(C_cog + C_phys)": lambda r: r["c_cognitive"] + r["c_physical"],
         "C_energy": lambda r: r["c_energy"],
         "C_HR (reward)": lambda r: r["reward"],
     }
-    fig, axes = plt.subplots(1, len(scores), figsize=(12, 3.4))
+    fig = _figure(12)
+    axes = fig.subplots(1, len(scores))
     for ax, (name, f) in zip(axes, scores.items(), strict=True):
         a = [f(r) for r in rows if r["arm"] == learned[r["person"]]]
         b = [f(r) for r in rows if r["arm"] != learned[r["person"]]]
@@ -94,11 +122,19 @@ def fig_learned_vs_other(
         ax.set_xticks([1, 2], ["learned action", "other trials"])
         ax.set_title(name, fontsize=9)
     fig.tight_layout()
-    return _png(fig)
+    return _png_bytes(fig)
 
 
-def fig_reward_per_trial(rows: Sequence[Mapping[str, Any]]) -> str:
-    fig, ax = plt.subplots(figsize=(8, 3.4))
+def fig_learned_vs_other(
+    rows: Sequence[Mapping[str, Any]], persons: Sequence[Mapping[str, Any]]
+) -> str:
+    return _b64(png_learned_vs_other(rows, persons))
+
+
+def png_reward_per_trial(rows: Sequence[Mapping[str, Any]]) -> bytes:
+    """Reward C_HR (Eq. 10) per trial: each person in grey, the mean over persons in red."""
+    fig = _figure(8)
+    ax = fig.subplots()
     people = sorted({r["person"] for r in rows})
     by_trial: dict[int, list[float]] = {}
     for person in people:
@@ -118,10 +154,15 @@ def fig_reward_per_trial(rows: Sequence[Mapping[str, Any]]) -> str:
     ax.set_ylabel("reward C_HR")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return _png(fig)
+    return _png_bytes(fig)
 
 
-def fig_arm_counts(rows: Sequence[Mapping[str, Any]], space: ActionSpace) -> str:
+def fig_reward_per_trial(rows: Sequence[Mapping[str, Any]]) -> str:
+    return _b64(png_reward_per_trial(rows))
+
+
+def png_arm_counts(rows: Sequence[Mapping[str, Any]], space: ActionSpace) -> bytes:
+    """How often each arm of `space` was selected over `rows` (each with "arm")."""
     counts = [0] * space.n_arms
     for r in rows:
         counts[int(r["arm"])] += 1
@@ -129,13 +170,18 @@ def fig_arm_counts(rows: Sequence[Mapping[str, Any]], space: ActionSpace) -> str
         f"{a.index}\n{math.degrees(a.beta):.0f}°/{a.distance * 100:.0f}/{a.duration:g}"
         for a in space
     ]
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.7 * space.n_arms), 3.4))
+    fig = _figure(max(6.0, 0.7 * space.n_arms))
+    ax = fig.subplots()
     ax.bar(range(space.n_arms), counts, color="tab:blue")
     ax.set_xticks(range(space.n_arms), labels, fontsize=7)
     ax.set_ylabel("times selected")
     ax.set_xlabel("arm (β / d cm / Δt s)")
     fig.tight_layout()
-    return _png(fig)
+    return _png_bytes(fig)
+
+
+def fig_arm_counts(rows: Sequence[Mapping[str, Any]], space: ActionSpace) -> str:
+    return _b64(png_arm_counts(rows, space))
 
 
 def _table(header: Sequence[str], body: Sequence[Sequence[Any]]) -> str:

@@ -21,18 +21,24 @@ from server.db.engine import Database
 from server.deps import AppContext
 from server.environments import EnvironmentFactory, resolve_factory
 from server.errors import install_handlers
+from server.live.service import LiveService
 from server.pubsub import EventHub
 from server.rate_limit import LoginLimiter
-from server.routes import api_router, ws
+from server.routes import api_router, pages, results, ws
+from server.routes import live as live_routes
+from server.routes import rescore as rescore_routes
+from server.routes import viewer as viewer_routes
 from server.runner import SessionRunner
 from server.security import Passwords
 from server.settings import Settings
+from server.viewer.service import ViewerService
 
 
 def create_app(
     settings: Settings | None = None,
     *,
     environment_factory: EnvironmentFactory | None = None,
+    viewer: ViewerService | None = None,
 ) -> FastAPI:
     """Build the app.
 
@@ -40,6 +46,9 @@ def create_app(
         settings: server settings (default: read from the environment).
         environment_factory: builds the TrialEnvironment of a synthetic session from its
             SessionConfig (default: `server.environments.resolve_factory(settings)`).
+        viewer: the live 3D view (`cohand serve` passes one); started and stopped with the
+            app, fed by the runner, reached by the routes as ``app.state.viewer``. Without
+            it the viewer routes answer 409.
     """
     settings = settings if settings is not None else Settings()
     database = Database(
@@ -65,11 +74,18 @@ def create_app(
         limiter=LoginLimiter(settings.login_max_failures, settings.login_window_s),
         background=ThreadPoolExecutor(max_workers=2, thread_name_prefix="cohand-bg"),
     )
+    if viewer is not None:
+        viewer.attach(runner)
+    # The live lab's receivers and button log (server.live), on the server's event loop.
+    live = LiveService(database)
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         await run_in_threadpool(migrate.upgrade, database.engine)
+        if viewer is not None:
+            await run_in_threadpool(viewer.start)
         await run_in_threadpool(runner.recover)
+        await live.start()
         # Everything alive now (modules, models, schemas) lives as long as the server: keep it
         # out of the cyclic collector's full passes, which otherwise add tens of ms to the
         # occasional request that triggers one.
@@ -78,7 +94,10 @@ def create_app(
         try:
             yield
         finally:
+            await live.stop()
             await run_in_threadpool(runner.shutdown)
+            if viewer is not None:
+                await run_in_threadpool(viewer.stop)
             ctx.background.shutdown(wait=True)
             database.dispose()
 
@@ -87,10 +106,20 @@ def create_app(
         summary="Lab console for adaptive robot-to-human handovers",
         version="0.1.0",
         lifespan=lifespan,
+        docs_url=None,  # served offline by server.routes.pages
+        redoc_url=None,
     )
     app.state.ctx = ctx
+    app.state.viewer = viewer
+    app.state.live = live
     install_handlers(app)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.include_router(api_router(), prefix="/api")
     app.include_router(ws.router)
+    app.include_router(live_routes.router, prefix="/api")
+    app.include_router(live_routes.ws_router)
+    app.include_router(rescore_routes.router, prefix="/api")
+    app.include_router(results.router, prefix="/api")
+    app.include_router(viewer_routes.router, prefix="/api")
+    pages.install(app)
     return app

@@ -36,8 +36,7 @@ def register(subparsers: Any) -> None:
         "--viewer-port",
         type=int,
         default=None,
-        help="port of the live 3D view (viser), default 8080; stored for the viewer, which "
-        "a later release adds",
+        help="port of the live 3D view (viser), default 8080",
     )
     serve.set_defaults(func=run_serve)
 
@@ -86,6 +85,7 @@ def run_serve(args: argparse.Namespace) -> int:
 
     from server.app import create_app
     from server.users import count_users
+    from server.viewer.service import ViewerService
 
     settings = _settings(args)
     database = _migrated_database(settings)
@@ -94,10 +94,10 @@ def run_serve(args: argparse.Namespace) -> int:
             print(NO_USER_HINT, file=sys.stderr)
     finally:
         database.dispose()
-    app = create_app(settings)
+    app = create_app(settings, viewer=ViewerService(settings.host, settings.viewer_port))
     print(
         f"cohand: serving on http://{settings.host}:{settings.port} "
-        f"(API docs at /docs; viewer port {settings.viewer_port})",
+        f"(API docs at /docs; live 3D view on port {settings.viewer_port})",
         file=sys.stderr,
     )
     uvicorn.run(app, host=settings.host, port=settings.port, log_level="info")

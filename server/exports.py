@@ -40,7 +40,7 @@ from server.db import models
 from server.db.codec import decode_signals_dict, to_json_bytes
 from server.db.engine import Database
 from server.session_store import METRIC_COLUMNS, trial_dict
-from server.views import session_out, study_out
+from server.views import human_source_dict, session_out, study_out
 
 CHUNK_ROWS = 500
 
@@ -134,7 +134,7 @@ def _session_cells(s: models.Session) -> list[Any]:
         s.id,
         s.participant.code,
         s.status,
-        s.human_source,
+        human_source_dict(s)["kind"],
         s.human_profile,
         s.human_seed,
         s.policy_name,

@@ -33,6 +33,7 @@ from typing import Any, Protocol
 
 from sqlalchemy import select
 
+from experiment.actions import Action
 from experiment.metrics import JointRange
 from experiment.protocol import SessionStatus
 from experiment.sim.interfaces import Frame, TrialEnvironment
@@ -43,11 +44,13 @@ from server.db.codec import encode_signals
 from server.db.engine import Database
 from server.pubsub import EventHub
 from server.session_config import SessionConfig
+from server.viewer.recording import recording_for_storage
 
 log = logging.getLogger("cohand.runner")
 
 EnvironmentFactory = Callable[[SessionConfig], TrialEnvironment]
 FrameListener = Callable[[int, Frame], None]
+TrialListener = Callable[[int, int, Action], None]  # (session id, trial number, arm)
 
 
 class ScoringRanges(Protocol):
@@ -83,6 +86,13 @@ class _Worker:
                 listener(self.session_id, frame)
             except Exception:  # a viewer must never break a trial
                 log.exception("frame listener failed for session %s", self.session_id)
+
+    def _begin(self, trial: int, action: Action) -> None:
+        for listener in list(self.runner.trial_listeners):
+            try:
+                listener(self.session_id, trial, action)
+            except Exception:  # a viewer must never break a trial
+                log.exception("trial listener failed for session %s", self.session_id)
 
     def _publish(self, payload: dict[str, Any]) -> None:
         self.runner.hub.publish(self.session_id, payload)
@@ -146,6 +156,7 @@ class _Worker:
             if planned is None:
                 return
             started = utcnow()
+            self._begin(planned.trial, planned.action)
             outcome = env.run_trial(
                 planned.trial, planned.action, pace=config.pace, on_frame=self._hook
             )
@@ -153,6 +164,7 @@ class _Worker:
                 raise _InterruptError
             result = engine.complete(planned.trial, outcome.signals)
             blob = encode_signals(outcome.signals)
+            recording = recording_for_storage(outcome.recording)
             with db.write() as s:
                 row = session_store.lock_session(s, self.session_id)
                 if row is None or row.status != SessionStatus.RUNNING.value:
@@ -168,6 +180,7 @@ class _Worker:
                     signals_blob=blob,
                     started_at=started,
                 )
+                trial.recording = recording  # the replay, in the trial's own transaction
                 paused = False
                 if engine.protocol.status is SessionStatus.RUNNING:
                     paused = self._apply_pending(s, row, engine=engine)
@@ -247,6 +260,7 @@ class SessionRunner:
         self.environment_factory = environment_factory
         self.shutdown_grace_s = shutdown_grace_s
         self.frame_listeners: list[FrameListener] = []
+        self.trial_listeners: list[TrialListener] = []
         self._workers: dict[int, _Worker] = {}
         self._lock = threading.Lock()
         self._closed = False

@@ -26,6 +26,7 @@ from sqlalchemy.orm import lazyload
 
 from experiment.actions import ActionSpace
 from experiment.metrics import ScoringConfig, validate_weights
+from experiment.metrics.score import METRIC_FIELDS
 from experiment.policies.base import Policy
 from experiment.policies.registry import policy_from_state
 from experiment.protocol import SessionProtocol, SessionStatus
@@ -278,19 +279,7 @@ def trial_payload(
     }
 
 
-METRIC_COLUMNS: tuple[str, ...] = (
-    "tau_raw",
-    "tau",
-    "mean_attention",
-    "min_posture",
-    "t_min_posture",
-    "energy",
-    "energy_cost_raw",
-    "c_cognitive",
-    "c_physical",
-    "c_energy",
-    "reward",
-)
+METRIC_COLUMNS: tuple[str, ...] = METRIC_FIELDS
 
 
 def trial_dict(trial: models.Trial) -> dict[str, Any]:

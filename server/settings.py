@@ -21,8 +21,8 @@ class Settings(BaseSettings):
         database_url: SQLAlchemy URL. SQLite file `./cohand.db` by default; PostgreSQL as
             ``postgresql+psycopg://user:password@host:port/db`` (psycopg 3).
         host, port: where `cohand serve` listens (API and pages).
-        viewer_port: port of the live 3D view (viser); stored for the viewer that a later
-            issue adds.
+        viewer_port: port of the live 3D view (viser), served on the same host; the viewer has
+            no login of its own, so keep `host` on loopback or behind the lab's firewall.
         max_body_bytes: largest accepted request body; larger ones get 413.
         auth_session_hours: lifetime of a login (cookie and bearer token), hours.
         cookie_secure: mark the login cookie Secure (set it when served over HTTPS).

@@ -8,6 +8,7 @@ from server.db import models
 from server.schemas.participants import ParticipantOut
 from server.schemas.sessions import MetricsOut, SessionOut, TrialOut
 from server.schemas.studies import StudyOut
+from server.session_config import is_live
 
 
 def study_out(row: models.Study, n_sessions: int) -> StudyOut:
@@ -41,6 +42,8 @@ def participant_out(row: models.Participant, n_sessions: int) -> ParticipantOut:
 def human_source_dict(row: models.Session) -> dict[str, object]:
     if row.human_source == "synthetic":
         return {"kind": "synthetic", "profile": row.human_profile, "seed": row.human_seed}
+    if is_live(row):
+        return {"kind": "live"}
     return {"kind": "external"}
 
 

@@ -169,7 +169,7 @@ class TrialMetrics:
     weights: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        for name in _METRIC_FLOATS:
+        for name in METRIC_FIELDS:
             object.__setattr__(self, name, v.finite_scalar(name, getattr(self, name)))
         for name in _METRIC_UNIT:
             v.unit_interval(name, getattr(self, name))
@@ -178,7 +178,7 @@ class TrialMetrics:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of every metric; `from_dict` inverts it exactly."""
-        out: dict[str, Any] = {name: getattr(self, name) for name in _METRIC_FLOATS}
+        out: dict[str, Any] = {name: getattr(self, name) for name in METRIC_FIELDS}
         out["weights"] = list(self.weights)
         return out
 
@@ -195,7 +195,7 @@ class TrialMetrics:
         return cls(**{k: data[k] for k in names})
 
 
-_METRIC_FLOATS = (
+METRIC_FIELDS: tuple[str, ...] = (
     "tau_raw",
     "tau",
     "mean_attention",
@@ -208,6 +208,7 @@ _METRIC_FLOATS = (
     "c_energy",
     "reward",
 )
+"""The scalar fields of `TrialMetrics`, in the order exports and tables list them."""
 _METRIC_UNIT = (
     "tau",
     "mean_attention",

@@ -163,7 +163,9 @@ class Trial(Base):
 
     `signals` is zlib-compressed JSON of `TrialSignals.to_dict()` (see `server.db.codec`);
     it is NULL when an external lab posted its three scores only, and so are the metrics
-    that only raw signals give (τ, attention, posture, energy).
+    that only raw signals give (τ, attention, posture, energy). `recording` is the replay of a
+    simulated trial (`server.viewer.recording`: zlib-compressed columnar JSON of its
+    `TrialRecording`), stored in the trial's own transaction; NULL for external-mode trials.
     """
 
     __tablename__ = "trials"
@@ -183,6 +185,7 @@ class Trial(Base):
     duration: Mapped[float] = mapped_column(Double)
     source: Mapped[str] = mapped_column(String(16))
     signals: Mapped[bytes | None] = mapped_column(LargeBinary, deferred=True)
+    recording: Mapped[bytes | None] = mapped_column(LargeBinary, deferred=True)
     tau_raw: Mapped[float | None] = mapped_column(Double)
     tau: Mapped[float | None] = mapped_column(Double)
     mean_attention: Mapped[float | None] = mapped_column(Double)

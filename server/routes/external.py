@@ -6,6 +6,11 @@
   three scores; answers with the full TrialMetrics and the next action. Posting trial n again
   with the same body (the same bytes, or the same JSON value) gives the same answer; with a
   different body, 409.
+- Live sessions (`server.live`): the lab's robot posts its own series only (`LiveTrialBody`,
+  recognised by its `t_end`); the person's series are cut out of the live streams for the
+  window [t_R0, t_R0 + t_end], and the TrialSignals stored carry the raw streams and clock
+  offsets (`server.live.trial`). 409 if the session's streams are not received, 422 (loc
+  ["live", <stream>]) if they do not cover the trial.
 
 The body is validated by pydantic-core straight from the bytes (several times faster than the
 `json` module on 60 Hz series) in the thread pool; the posted bytes themselves are what is
@@ -29,13 +34,18 @@ from experiment.protocol import ProtocolConfig, SessionStatus
 from experiment.signals import TrialSignals
 from server import session_store
 from server.db import models
-from server.db.codec import compress_json, decode_signals_dict
+from server.db.codec import compress_json, decode_signals_dict, encode_signals
 from server.deps import AppContext, Ctx, CurrentUser, Principal, ReadDB
 from server.errors import conflict, invalid, invalid_from, invalid_many, not_found
+from server.live.service import LiveService, LiveUnavailableError
+from server.live.store import live_config_of
+from server.live.trial import LiveTrialRequest, is_live_body, posted_value
 from server.routes.sessions import get_session
 from server.schemas.common import ActionOut
 from server.schemas.external import SCORE_FIELDS, ScoresBody, SignalsBody, TrialAnswer
+from server.schemas.live import LiveTrialBody
 from server.schemas.sessions import NextTrialOut
+from server.session_config import is_live
 from server.session_store import load_engine
 from server.views import metrics_out
 
@@ -44,17 +54,26 @@ router = APIRouter(prefix="/sessions", tags=["external mode"])
 
 @dataclass(frozen=True)
 class ParsedTrial:
-    """A checked trial body: `signals` for raw signals, else `scores`; `data` is the JSON value."""
+    """A checked trial body: `signals` for raw signals, `live` for a live session's robot
+    series, else `scores`; `data` is the JSON value."""
 
     data: dict[str, Any]
     raw: bytes
     sha256: str
     signals: TrialSignals | None
     scores: ScoresBody | None
+    live: LiveTrialRequest | None = None
 
     @property
     def kind(self) -> str:
+        if self.live is not None:
+            return "live"
         return "signals" if self.signals is not None else "scores"
+
+    @property
+    def source(self) -> str:
+        """The stored trial's source (a live trial is stored as raw signals)."""
+        return "signals" if self.kind == "live" else self.kind
 
 
 def _422(exc: ValidationError) -> HTTPException:
@@ -111,7 +130,21 @@ def parse_trial_body(raw: bytes) -> ParsedTrial:
         except ValidationError as exc:
             raise _422(exc) from None
         return ParsedTrial(data, raw, sha, None, scores)
+    if is_live_body(data):
+        return ParsedTrial(data, raw, sha, None, None, _live(data))
     return ParsedTrial(data, raw, sha, _signals(data), None)
+
+
+def _live(data: dict[str, Any]) -> LiveTrialRequest:
+    try:
+        return LiveTrialRequest.parse(data)
+    except ValueError as exc:
+        problem = exc
+    try:
+        LiveTrialBody.model_validate(data)
+    except ValidationError as exc:
+        raise _422(exc) from None
+    raise invalid_from(problem, ["body"]) from None
 
 
 def same_body(trial: models.Trial, parsed: ParsedTrial) -> bool:
@@ -122,6 +155,11 @@ def same_body(trial: models.Trial, parsed: ParsedTrial) -> bool:
     """
     if trial.request_sha256 == parsed.sha256:
         return True
+    if parsed.live is not None:
+        return (
+            trial.signals is not None
+            and posted_value(decode_signals_dict(trial.signals)) == parsed.data
+        )
     if parsed.kind != trial.source:
         return False
     if parsed.scores is not None:
@@ -191,6 +229,7 @@ def _record(
     number: int,
     parsed: ParsedTrial,
     compressed: Future[bytes],
+    live: tuple[Any, dict[str, Any] | None] | None = None,
 ) -> TrialAnswer:
     with ctx.database.write() as db:
         row = session_store.lock_session(db, session_id)
@@ -217,7 +256,17 @@ def _record(
         if number != expected:
             raise conflict(f"trials are posted in order: the next one is {expected}")
         try:
-            if parsed.signals is not None:
+            if parsed.live is not None:
+                if not is_live(row) or live is None:
+                    raise conflict(f"session {row.id} is not live: post TrialSignals or scores")
+                planned = engine.next()
+                assert planned is not None  # a running protocol has a next trial
+                config = live_config_of(db, row.id)
+                assert config is not None
+                signals = parsed.live.signals(live[0], planned.action.duration, config, live[1])
+                result = engine.complete(number, signals)
+                blob = encode_signals(signals)
+            elif parsed.signals is not None:
                 if engine.scoring is None:
                     raise conflict(
                         f"session {row.id} has no E_max, so raw signals cannot be scored; "
@@ -242,7 +291,7 @@ def _record(
             engine,
             result,
             user.actor,
-            source=parsed.kind,
+            source=parsed.source,
             signals_blob=blob,
             request_sha256=parsed.sha256,
         )
@@ -286,15 +335,60 @@ async def post_trial(
     ctx: Ctx,
 ) -> TrialAnswer:
     raw = await request.body()
-    return await run_in_threadpool(_post, ctx, user, session_id, number, raw)
+    service = getattr(request.app.state, "live", None)
+    return await run_in_threadpool(_post, ctx, user, session_id, number, raw, service)
 
 
 def _post(
-    ctx: AppContext, user: Principal, session_id: int, number: int, raw: bytes
+    ctx: AppContext,
+    user: Principal,
+    session_id: int,
+    number: int,
+    raw: bytes,
+    service: LiveService | None = None,
 ) -> TrialAnswer:
     # zlib releases the GIL: compress the raw signals while the body is validated and scored.
     blob = ctx.background.submit(compress_json, raw)
     try:
-        return _record(ctx, user, session_id, number, parse_trial_body(raw), blob)
+        parsed = parse_trial_body(raw)
+        live = _assemble(ctx, service, session_id, number, parsed.live)
+        answer = _record(ctx, user, session_id, number, parsed, blob, live)
     finally:
         blob.cancel()
+    if service is not None and parsed.live is not None and answer.status != "running":
+        service.request_sync()  # the session ended: release its receivers now
+    return answer
+
+
+def _assemble(
+    ctx: AppContext,
+    service: LiveService | None,
+    session_id: int,
+    number: int,
+    request: LiveTrialRequest | None,
+) -> tuple[Any, dict[str, Any] | None] | None:
+    """Cut a live trial's human series out of the streams, unless `_record` will answer
+    without it (unknown session, trial already stored, session not running)."""
+    if request is None:
+        return None
+    with ctx.database.read() as db:
+        row = db.get(models.Session, session_id)
+        if row is None or row.status != SessionStatus.RUNNING.value:
+            return None
+        if not is_live(row):
+            raise conflict(f"session {row.id} is not live: post TrialSignals or scores")
+        stored = db.execute(
+            select(models.Trial.id).where(
+                models.Trial.session_id == row.id, models.Trial.number == number
+            )
+        ).scalar_one_or_none()
+        if stored is not None:
+            return None
+    if service is None:
+        raise conflict("the live service is not running in this server")
+    try:
+        return service.assemble(session_id, **request.host_times())
+    except LiveUnavailableError as exc:
+        raise conflict(str(exc)) from None
+    except ValueError as exc:
+        raise invalid_from(exc, ["live"]) from None

@@ -23,7 +23,7 @@ from server import audit, configs, session_store
 from server.db import models
 from server.db.codec import decode_signals_dict
 from server.deps import Ctx, CurrentUser, Principal, ReadDB, WriteDB
-from server.errors import conflict, invalid, not_found
+from server.errors import conflict, invalid, invalid_from, not_found
 from server.schemas.sessions import (
     MAX_SEED,
     AbortIn,
@@ -32,7 +32,7 @@ from server.schemas.sessions import (
     SessionOut,
     TrialOut,
 )
-from server.session_config import SessionConfig
+from server.session_config import LIVE_PROFILE, LiveSourceConfig, SessionConfig
 from server.views import session_out, trial_out
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
@@ -77,6 +77,12 @@ def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB) -> Sessi
     scoring_params = configs.scoring_params(body.scoring, study.scoring_params, ("body", "scoring"))
     seed = body.seed if body.seed is not None else secrets.randbelow(MAX_SEED + 1)
     source = body.human_source
+    live: dict[str, object] | None = None
+    if source.kind == "live":  # stored as "external" + profile "live" (server.live.store)
+        try:
+            live = LiveSourceConfig.from_dict(source.settings()).to_dict()
+        except ValueError as exc:
+            raise invalid_from(exc, ("body", "human_source", "live")) from None
     row = models.Session(
         study_id=study.id,
         participant_id=participant.id,
@@ -86,8 +92,12 @@ def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB) -> Sessi
         policy_name=policy_name,
         policy_params=policy_params,
         seed=seed,
-        human_source=source.kind,
-        human_profile=source.profile if source.kind == "synthetic" else None,
+        human_source="external" if source.kind == "live" else source.kind,
+        human_profile=(
+            source.profile
+            if source.kind == "synthetic"
+            else (LIVE_PROFILE if source.kind == "live" else None)
+        ),
         human_seed=source.seed if source.kind == "synthetic" else None,
         pace=body.pace,
         scoring_params=scoring_params,
@@ -99,7 +109,7 @@ def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB) -> Sessi
     db.add(row)
     db.flush()
     config = SessionConfig.from_row(row)
-    if source.kind == "external" and source.e_max is not None:
+    if source.kind in ("external", "live") and source.e_max is not None:
         row.e_max = source.e_max
         row.scoring = config.scoring(source.e_max).to_dict()
     session_store.add_snapshot(db, row.id, 0, config.new_policy())
@@ -113,6 +123,7 @@ def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB) -> Sessi
         participant_code=participant.code,
         human_source=source.kind,
         seed=seed,
+        **({"live": live} if live is not None else {}),
     )
     db.commit()
     return session_out(row)

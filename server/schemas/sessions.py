@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, Field
 
 from server.schemas.common import ActionOut, StrictModel
+from server.schemas.live import LiveSourceIn
 from server.schemas.studies import ActionSpaceIn, PolicyIn, ProtocolIn, ScoringIn
 
 MAX_SEED = 2**63 - 1
@@ -32,7 +33,9 @@ class ExternalSourceIn(StrictModel):
     e_max: float | None = Field(default=None, gt=0.0)
 
 
-HumanSourceIn = Annotated[SyntheticSourceIn | ExternalSourceIn, Field(discriminator="kind")]
+HumanSourceIn = Annotated[
+    SyntheticSourceIn | ExternalSourceIn | LiveSourceIn, Field(discriminator="kind")
+]
 
 
 class SessionCreate(StrictModel):

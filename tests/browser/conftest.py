@@ -122,8 +122,11 @@ def live_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer
             proc.kill()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser() -> Iterator[object]:
+    """Chromium for one test module. Module scope, not session: Playwright's sync API keeps an
+    asyncio loop running in this thread while it is open, which would break later tests that
+    call asyncio.run()."""
     from playwright.sync_api import sync_playwright
 
     assert Path(CHROMIUM).exists(), "Debian's chromium is not installed (apt install chromium)"

@@ -1,0 +1,130 @@
+"""A stored session fed back through scoring with other settings (issue 6), writing nothing.
+
+Every trial whose raw signals are stored (simulated, posted as signals, or assembled from live
+streams) is scored again with `experiment.sensors.replay.ReplaySource` under a ScoringConfig:
+the session's own stored one (`Session.scoring`, what its trials were scored with) updated with
+the given fields. With no changes the metrics come out exactly as stored (scoring is
+deterministic and the stored signals are bit-exact). Trials posted as three scores have no
+signals and are listed as skipped. Only read transactions are used.
+
+Units as in `experiment.metrics`: energies J, angles rad, lengths m.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session as DBSession
+from sqlalchemy.orm import undefer
+
+from experiment.metrics import ScoringConfig
+from experiment.sensors.replay import ReplaySource
+from server.db import models
+from server.db.codec import decode_signals_dict
+from server.session_store import METRIC_COLUMNS
+
+TRIAL_COLUMNS = ("number", "phase", "arm", "beta", "distance", "duration")
+CSV_COLUMNS = ("session_id", *TRIAL_COLUMNS, *METRIC_COLUMNS, "weights")
+
+
+class UnknownSessionError(LookupError):
+    """No session with that id."""
+
+
+def scoring_for(row: models.Session, changes: Mapping[str, Any] | None) -> ScoringConfig:
+    """The session's stored ScoringConfig with `changes` (ScoringConfig fields) applied.
+
+    Raises:
+        ValueError: naming the bad field; "e_max" when the session has none and none is given.
+    """
+    if changes is not None and not isinstance(changes, Mapping):
+        raise ValueError("config: expected an object of ScoringConfig fields")
+    base: dict[str, Any] = dict(row.scoring or {})
+    if not base:
+        base = {**row.scoring_params}
+        if row.e_max is not None:
+            base["e_max"] = row.e_max
+    merged = {**base, **dict(changes or {})}
+    if "e_max" not in merged:
+        raise ValueError("e_max: the session has no E_max; give e_max in the config")
+    return ScoringConfig.from_dict(merged)
+
+
+def rescore_session(
+    db: DBSession, session_id: int, changes: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """The metrics of every stored trial of a session under the changed scoring (JSON-ready).
+
+    Returns:
+        {"session_id", "scoring" (the full config used), "trials": [{"number", "phase",
+        "arm", "beta", "distance", "duration", "metrics" (recomputed), "stored" (as stored)}],
+        "skipped": [numbers of trials without raw signals]}
+
+    Raises:
+        UnknownSessionError: no such session.
+        ValueError: a bad config field, or a stored trial that cannot be scored (named).
+    """
+    row = db.get(models.Session, session_id)
+    if row is None:
+        raise UnknownSessionError(f"session {session_id} not found")
+    config = scoring_for(row, changes)
+    trials = list(
+        db.execute(
+            select(models.Trial)
+            .where(models.Trial.session_id == session_id)
+            .order_by(models.Trial.number)
+            .options(undefer(models.Trial.signals))
+        ).scalars()
+    )
+    with_signals = [t for t in trials if t.signals is not None]
+    source = ReplaySource([(t.number, decode_signals_dict(t.signals)) for t in with_signals])
+    try:
+        scored = dict(source.rescore(config))
+    except ValueError as exc:
+        # "signals_list[k]: ..." -> name the trial
+        text = str(exc)
+        head, _, rest = text.partition(": ")
+        k = int(head[len("signals_list[") : -1]) if head.startswith("signals_list[") else None
+        if k is not None:
+            raise ValueError(f"trial {with_signals[k].number}: {rest}") from None
+        raise
+    out = []
+    for t in with_signals:
+        out.append(
+            {
+                **{c: getattr(t, c) for c in TRIAL_COLUMNS},
+                "metrics": scored[t.number].to_dict(),
+                "stored": {
+                    **{c: getattr(t, c) for c in METRIC_COLUMNS},
+                    "weights": list(t.weights),
+                },
+            }
+        )
+    return {
+        "session_id": session_id,
+        "scoring": config.to_dict(),
+        "trials": out,
+        "skipped": [t.number for t in trials if t.signals is None],
+    }
+
+
+def to_csv(result: Mapping[str, Any]) -> str:
+    """One row per rescored trial: the trial, its recomputed metrics and the weights used."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for trial in result["trials"]:
+        m = trial["metrics"]
+        writer.writerow(
+            [
+                result["session_id"],
+                *(trial[c] for c in TRIAL_COLUMNS),
+                *(repr(float(m[c])) for c in METRIC_COLUMNS),
+                " ".join(repr(float(w)) for w in m["weights"]),
+            ]
+        )
+    return buf.getvalue()

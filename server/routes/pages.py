@@ -1,0 +1,126 @@
+"""The browser pages, their static files, offline API docs, and the small API the pages need.
+
+- `GET /`: the experimenter dashboard (`static/index.html`, plain ES modules, hash routes);
+- `GET /q/{token}`: the participant's questionnaire page (`static/questionnaire.html`; the page
+  reads the token from its own address and talks to `/api/questionnaire/{token}`);
+- `/static/...`: every asset, local (no CDN); `/static/swagger/...`: Swagger UI's files from
+  the `swagger-ui-bundle` package, so `GET /docs` works without a network;
+- `GET /api/policies`: each policy's name and tunable parameters with their defaults
+  (`experiment.policies.registry.policy_params`), for the new-session form;
+- `POST /api/qr`: an SVG QR code of a short text (the questionnaire link, for a tablet's camera),
+  drawn by `segno`.
+
+`install(app)` adds all of it to an app (called by `create_app`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import segno
+from fastapi import APIRouter, FastAPI
+from fastapi import Path as PathParam
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import FileResponse, HTMLResponse, Response
+from fastapi.staticfiles import StaticFiles
+from pydantic import Field
+
+from experiment.policies.registry import DEFAULT_POLICY, POLICIES, policy_params
+from server.deps import CurrentUser
+from server.schemas.common import StrictModel
+
+STATIC_DIR = Path(__file__).resolve().parents[2] / "static"
+
+_NO_CACHE = {"Cache-Control": "no-cache"}
+
+router = APIRouter(include_in_schema=False)
+api = APIRouter(tags=["pages"])
+
+
+def _page(name: str) -> FileResponse:
+    return FileResponse(STATIC_DIR / name, media_type="text/html", headers=_NO_CACHE)
+
+
+@router.get("/")
+def dashboard() -> FileResponse:
+    return _page("index.html")
+
+
+@router.get("/q/{token}")
+def questionnaire_page(
+    token: Annotated[str, PathParam(min_length=1, max_length=128)],
+) -> FileResponse:
+    # The page checks the token through the API and says so when it is unknown or spent.
+    response = _page("questionnaire.html")
+    response.headers["Referrer-Policy"] = "no-referrer"
+    return response
+
+
+@router.get("/favicon.ico")
+def favicon() -> FileResponse:
+    return FileResponse(STATIC_DIR / "icons" / "favicon.svg", media_type="image/svg+xml")
+
+
+@router.get("/docs")
+def docs() -> HTMLResponse:
+    return get_swagger_ui_html(
+        openapi_url="/openapi.json",
+        title="cohand API",
+        swagger_js_url="/static/swagger/swagger-ui-bundle.js",
+        swagger_css_url="/static/swagger/swagger-ui.css",
+        swagger_favicon_url="/favicon.ico",
+    )
+
+
+class PolicyOut(StrictModel):
+    """A policy's registry name, whether it is the paper's default, and its parameters."""
+
+    name: str
+    default: bool
+    params: dict[str, Any]
+
+
+@api.get("/policies", response_model=list[PolicyOut])
+def list_policies(user: CurrentUser) -> list[PolicyOut]:
+    return [
+        PolicyOut(name=name, default=name == DEFAULT_POLICY, params=policy_params(name))
+        for name in POLICIES
+    ]
+
+
+class QrIn(StrictModel):
+    """The text to encode: a link of up to 1000 characters."""
+
+    text: str = Field(min_length=1, max_length=1000)
+
+
+@api.post("/qr", response_class=Response, responses={200: {"content": {"image/svg+xml": {}}}})
+def qr_code(body: QrIn, user: CurrentUser) -> Response:
+    """An SVG QR code (error correction M, 4-module quiet zone) of `text`. POST rather than GET
+    so that a questionnaire token never lands in an access log as part of a URL."""
+    svg = segno.make(body.text, error="m", micro=False).svg_inline(
+        scale=4, border=4, dark="#000", light="#fff", title="QR code of the link"
+    )
+    return Response(content=svg, media_type="image/svg+xml", headers={"Cache-Control": "no-store"})
+
+
+def _swagger_dir() -> Path | None:
+    try:
+        import swagger_ui_bundle
+    except ImportError:  # docs then fall back to a page without its scripts
+        return None
+    return Path(swagger_ui_bundle.swagger_ui_path)
+
+
+def install(app: FastAPI) -> None:
+    """Serve the pages, `/static`, `/docs` (offline) and the pages' API on `app`.
+
+    Create the app with ``docs_url=None`` so that this `/docs` is the one served.
+    """
+    swagger = _swagger_dir()
+    if swagger is not None:
+        app.mount("/static/swagger", StaticFiles(directory=swagger), name="swagger")
+    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    app.include_router(router)
+    app.include_router(api, prefix="/api")

@@ -1,0 +1,41 @@
+"""`POST /api/sessions/{id}/rescore`: a stored session's metrics under other scoring settings.
+
+The body is a JSON object of ScoringConfig fields; those left out keep the session's stored
+values (``{}`` reproduces the stored metrics). Nothing is written (`server.rescore`).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Path
+from fastapi.concurrency import run_in_threadpool
+
+from server.deps import Ctx, CurrentUser
+from server.errors import invalid_from, not_found
+from server.rescore import UnknownSessionError, rescore_session
+
+router = APIRouter(prefix="/sessions", tags=["sessions"])
+
+
+def _rescore(ctx: Any, session_id: int, changes: dict[str, Any]) -> dict[str, Any]:
+    with ctx.database.read() as db:
+        try:
+            return rescore_session(db, session_id, changes)
+        except UnknownSessionError:
+            raise not_found("session", session_id) from None
+        except ValueError as exc:
+            raise invalid_from(exc, ["body"]) from None
+
+
+@router.post("/{session_id}/rescore")
+async def rescore(
+    session_id: Annotated[int, Path(description="session id")],
+    user: CurrentUser,
+    ctx: Ctx,
+    changes: Annotated[
+        dict[str, Any],
+        Body(description="ScoringConfig fields to change (e_max, weights, ranges, ...)"),
+    ],
+) -> dict[str, Any]:
+    return await run_in_threadpool(_rescore, ctx, session_id, changes)

@@ -9,11 +9,12 @@ external labs never loads MuJoCo.
 
 from __future__ import annotations
 
+import functools
 import importlib
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from experiment.actions import Action
+from experiment.actions import Action, ActionSpace
 from experiment.metrics import JointRange
 from experiment.sim.interfaces import FrameHook, Pace, TrialEnvironment, TrialOutcome
 from server.session_config import SessionConfig
@@ -33,6 +34,30 @@ def load_factory(path: str) -> EnvironmentFactory:
     if not callable(factory):
         raise ValueError(f"environment_factory: {path!r} is not a callable")
     return factory  # type: ignore[no-any-return]
+
+
+@functools.lru_cache(maxsize=32)
+def _unreachable_arm(grid_json: str) -> str | None:
+    from experiment.actions import ActionSpace
+    from experiment.sim.robot_backend import SimRobotBackend
+    from experiment.sim.scene_config import SceneConfig
+
+    robot = SimRobotBackend(SceneConfig())
+    for action in ActionSpace.from_json(grid_json):
+        try:
+            robot.plan(action)
+        except ValueError as exc:
+            return str(exc)
+    return None
+
+
+def check_simulated_grid(space: ActionSpace) -> None:
+    """Refuse, at session set-up, a grid the built-in Panda cannot play: a handover pose out of
+    reach or joint speeds over the limits raise ValueError naming the arm (IK per arm, cached
+    per grid)."""
+    problem = _unreachable_arm(space.to_json())
+    if problem is not None:
+        raise ValueError(problem)
 
 
 def resolve_factory(settings: Settings) -> EnvironmentFactory:

@@ -23,6 +23,7 @@ from server import audit, configs, session_store
 from server.db import models
 from server.db.codec import decode_signals_dict
 from server.deps import Ctx, CurrentUser, Principal, ReadDB, WriteDB
+from server.environments import check_simulated_grid
 from server.errors import conflict, invalid, invalid_from, not_found
 from server.schemas.sessions import (
     MAX_SEED,
@@ -56,7 +57,7 @@ def lock_or_404(db: DBSession, session_id: int) -> models.Session:
 
 
 @router.post("", response_model=SessionOut, status_code=201)
-def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB) -> SessionOut:
+def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB, ctx: Ctx) -> SessionOut:
     study = db.get(models.Study, body.study_id)
     if study is None:
         raise not_found("study", body.study_id)
@@ -77,6 +78,11 @@ def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB) -> Sessi
     scoring_params = configs.scoring_params(body.scoring, study.scoring_params, ("body", "scoring"))
     seed = body.seed if body.seed is not None else secrets.randbelow(MAX_SEED + 1)
     source = body.human_source
+    if source.kind == "synthetic" and not ctx.settings.environment_factory:
+        try:
+            check_simulated_grid(space)
+        except ValueError as exc:
+            raise invalid(("body", "action_space"), str(exc)) from None
     live: dict[str, object] | None = None
     if source.kind == "live":  # stored as "external" + profile "live" (server.live.store)
         try:

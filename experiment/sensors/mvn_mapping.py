@@ -45,6 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from experiment import validation as v
 from experiment.metrics.gaze import quat_to_matrix
+from experiment.quaternions import quat_conjugate, quat_multiply
 from experiment.sensors.mvn_protocol import (
     HEAD,
     RIGHT_FOREARM,
@@ -58,30 +59,6 @@ from experiment.sensors.mvn_protocol import (
 Array = NDArray[np.float64]
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
-
-
-def quat_multiply(a: ArrayLike, b: ArrayLike) -> Array:
-    """Hamilton product a ⊗ b of quaternions (w, x, y, z); (4,) or (N, 4), broadcasting."""
-    p = np.asarray(a, dtype=np.float64)
-    q = np.asarray(b, dtype=np.float64)
-    w1, x1, y1, z1 = np.moveaxis(p, -1, 0)
-    w2, x2, y2, z2 = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ],
-        axis=-1,
-    )
-
-
-def quat_conjugate(q: ArrayLike) -> Array:
-    """Conjugate (w, −x, −y, −z): the inverse of a unit quaternion."""
-    arr = np.array(q, dtype=np.float64)
-    arr[..., 1:] *= -1.0
-    return arr
 
 
 @dataclass(frozen=True)

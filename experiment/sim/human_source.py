@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 from scipy.signal import lfilter
 
 from experiment import validation as v
+from experiment.metrics.gaze import quat_to_matrix
 from experiment.sim import human_arm as arm
 from experiment.sim.interfaces import HandoverGeometry, HumanPlan, HumanTrace, RobotTrace
 from experiment.sim.participant import (
@@ -365,7 +366,7 @@ class SyntheticHumanSource:
         pose_g = torso_pose(body, sc, post.grasp[0], post.grasp[1])
         palm_g, hand_g = self._hand_world(post.grasp[2:], pose_g)
         mug_g = _interp_rows(np.array([t_grasp]), rb_t, rb_pos)[0]
-        mug_rot_g = _quat_to_matrix(_nearest_rows(np.array([t_grasp]), rb_t, rb_quat)[0])
+        mug_rot_g = quat_to_matrix(_nearest_rows(np.array([t_grasp]), rb_t, rb_quat)[0])
         offset = hand_g.T @ (mug_g - palm_g)  # the mug in the hand, as it closed
         rel_rot = hand_g.T @ mug_rot_g
 
@@ -500,17 +501,6 @@ def _nearest_rows(tq: Array, t: Array, x: Array) -> Array:
     if t.shape[0] > 1:
         i = np.where(np.abs(t[i - 1] - tq) <= np.abs(t[i] - tq), i - 1, i)
     return x[i]
-
-
-def _quat_to_matrix(q: Array) -> Array:
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def _geometry(geometry: object) -> HandoverGeometry:

@@ -69,6 +69,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from experiment import validation as v
 from experiment.metrics.rom import NORMATIVE_ROM
+from experiment.quaternions import quat_multiply
 from experiment.sim.scene_config import SceneConfig
 
 Array = NDArray[np.float64]
@@ -458,21 +459,6 @@ def head_quaternions(
         step[:, axis] = np.sin(angle / 2)
         q = quat_multiply(q, step)
     return q
-
-
-def quat_multiply(a: Array, b: Array) -> Array:
-    """Hamilton product of quaternion arrays (…, 4), (w, x, y, z)."""
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
 
 
 def matrix_to_quat(R: ArrayLike) -> Array:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -83,13 +83,16 @@ class PersonResult:
 
 @dataclass(frozen=True)
 class StudySpec:
-    """A synthetic study: how many people, how many trials each, the seed, the action space."""
+    """A synthetic study: how many people, how many trials each, the seed, the action space,
+    and which robot model the simulation uses ("builtin" or "menagerie", see
+    `experiment.sim.robot_backend.SimRobotBackend`)."""
 
     n_subjects: int = 12
     n_trials: int = 50
     seed: int = 7
     space: ActionSpace = field(default_factory=ActionSpace.paper)
     policy_params: Mapping[str, Any] = field(default_factory=dict)
+    robot_model: Literal["builtin", "menagerie"] = "builtin"
 
     def __post_init__(self) -> None:
         for name in ("n_subjects", "n_trials"):
@@ -98,6 +101,10 @@ class StudySpec:
                 raise ValueError(f"{name}: must be a positive integer, got {value!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed: must be a non-negative integer, got {self.seed!r}")
+        if self.robot_model not in ("builtin", "menagerie"):
+            raise ValueError(
+                f"robot_model: expected 'builtin' or 'menagerie', got {self.robot_model!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -111,6 +118,7 @@ class PersonSpec:
     n_trials: int
     space: ActionSpace
     participant: Any  # experiment.sim.participant.SyntheticParticipant
+    robot_model: Literal["builtin", "menagerie"] = "builtin"
 
 
 def policy_seed(study_seed: int, index: int) -> int:
@@ -133,6 +141,7 @@ def person_specs(study: StudySpec, policy: str) -> list[PersonSpec]:
             n_trials=study.n_trials,
             space=study.space,
             participant=p,
+            robot_model=study.robot_model,
         )
         for i, p in enumerate(cohort)
     ]
@@ -156,12 +165,14 @@ def run_person(spec: PersonSpec) -> PersonResult:
 
     v.positive_scalar("n_trials", spec.n_trials)
     scene = SceneConfig()
-    robot = _ROBOTS.get(scene)
+    robot = _ROBOTS.get((scene, spec.robot_model))
     if robot is None:
-        robot = _ROBOTS[scene] = SimRobotBackend(scene)
+        robot = _ROBOTS[(scene, spec.robot_model)] = SimRobotBackend(
+            scene, robot_model=spec.robot_model
+        )
     participant = spec.participant
     env = SimulatedEnvironment(scene, robot, SyntheticHumanSource(participant, scene), spec.space)
-    key = (scene, spec.space)
+    key = (scene, spec.space, spec.robot_model)
     if key not in _E_MAX:
         _E_MAX[key] = env.calibrate_e_max()
     e_max = _E_MAX[key]

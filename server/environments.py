@@ -2,9 +2,10 @@
 
 `resolve_factory(settings)` returns the factory the runner uses: the one named by
 ``COHAND_ENVIRONMENT_FACTORY`` ("package.module:callable", e.g. a lab's own environment), else
-cohand's MuJoCo simulation with a synthetic participant (`simulated_environment`). The
-simulation is imported only when a synthetic session runs, so a server that only serves
-external labs never loads MuJoCo.
+cohand's MuJoCo simulation with a synthetic participant (`simulated_environment`) on the Panda
+model named by ``COHAND_ROBOT_MODEL`` ("builtin" or "menagerie"; `check_robot_model` refuses
+an unavailable one at session set-up). The simulation is imported only when a synthetic session
+runs, so a server that only serves external labs never loads MuJoCo.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import functools
 import importlib
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Literal
 
 from experiment.actions import Action, ActionSpace
 from experiment.metrics import JointRange
@@ -60,9 +61,38 @@ def check_simulated_grid(space: ActionSpace) -> None:
         raise ValueError(problem)
 
 
+def check_robot_model(robot_model: str) -> None:
+    """Refuse, at session set-up, a robot model the simulation cannot build here: for
+    "menagerie" the Menagerie Panda is loaded and adapted now (not cached, so installing the
+    package or setting MENAGERIE_ROOT takes effect without a restart).
+
+    Raises:
+        RuntimeError: the model is unavailable or does not fit; the message names the fix.
+    """
+    if robot_model == "builtin":
+        return
+    if robot_model != "menagerie":
+        raise RuntimeError(f"robot_model: unknown robot model {robot_model!r}")
+    from experiment.sim.menagerie import MenagerieUnavailableError
+    from experiment.sim.menagerie_robot import build_menagerie_robot_model
+    from experiment.sim.scene import MugGrasp
+    from experiment.sim.scene_config import SceneConfig
+
+    scene = SceneConfig()
+    try:
+        build_menagerie_robot_model(scene, MugGrasp.for_scene(scene))
+    except (MenagerieUnavailableError, ValueError) as exc:
+        raise RuntimeError(
+            "COHAND_ROBOT_MODEL=menagerie: " + " ".join(str(exc).split()) + " (or unset "
+            "COHAND_ROBOT_MODEL to use the built-in Panda)"
+        ) from None
+
+
 def resolve_factory(settings: Settings) -> EnvironmentFactory:
     if settings.environment_factory:
         return load_factory(settings.environment_factory)
+    if settings.robot_model != "builtin":
+        return functools.partial(simulated_environment, robot_model=settings.robot_model)
     return simulated_environment
 
 
@@ -86,10 +116,12 @@ class _PersonEnvironment:
         return dict(self._ranges)
 
 
-def simulated_environment(config: SessionConfig) -> TrialEnvironment:
-    """cohand's simulation: the built-in Panda in the default scene and a synthetic participant
-    drawn from the session's profile and seed, with preferences spanning the session's grid
-    (experiment.sim)."""
+def simulated_environment(
+    config: SessionConfig, robot_model: Literal["builtin", "menagerie"] = "builtin"
+) -> TrialEnvironment:
+    """cohand's simulation: the Panda (`robot_model`, built-in by default) in the default scene
+    and a synthetic participant drawn from the session's profile and seed, with preferences
+    spanning the session's grid (experiment.sim)."""
     from experiment.sim.environment import SimulatedEnvironment
     from experiment.sim.human_source import SyntheticHumanSource
     from experiment.sim.participant import ParticipantConfig, SyntheticParticipant
@@ -106,6 +138,9 @@ def simulated_environment(config: SessionConfig) -> TrialEnvironment:
         label=config.participant_code,
     )
     env = SimulatedEnvironment(
-        scene, SimRobotBackend(scene), SyntheticHumanSource(person, scene), config.action_space
+        scene,
+        SimRobotBackend(scene, robot_model=robot_model),
+        SyntheticHumanSource(person, scene),
+        config.action_space,
     )
     return _PersonEnvironment(env, person.ranges())

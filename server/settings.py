@@ -37,6 +37,9 @@ class Settings(BaseSettings):
             commits).
         environment_factory: optional ``module:callable`` that builds the trial environment
             of synthetic sessions (default: cohand's MuJoCo simulation).
+        robot_model: the Panda model of cohand's simulation: "builtin" (default, offline) or
+            "menagerie" (the MuJoCo Menagerie Panda; needs the mujoco-menagerie package with its
+            files, or ``MENAGERIE_ROOT``; checked when a synthetic session is created).
         ws_queue_size: events buffered per WebSocket client before it is disconnected.
         shutdown_grace_s: how long shutdown waits for a worker to finish its trial.
     """
@@ -58,6 +61,7 @@ class Settings(BaseSettings):
     sqlite_busy_timeout_ms: int = Field(default=10000, ge=0)
     sqlite_synchronous: Literal["FULL", "NORMAL"] = "FULL"
     environment_factory: str | None = None
+    robot_model: Literal["builtin", "menagerie"] = "builtin"
     ws_queue_size: int = Field(default=1000, ge=1)
     shutdown_grace_s: float = Field(default=30.0, ge=0.0)
 

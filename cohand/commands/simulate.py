@@ -60,6 +60,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory (./out)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--robot-model",
+        choices=("builtin", "menagerie"),
+        default="builtin",
+        help="the simulated Panda: cohand's built-in model (default, offline) or the MuJoCo "
+        "Menagerie one (needs the mujoco-menagerie package with its files, or MENAGERIE_ROOT)",
+    )
     p.set_defaults(func=run)
 
 
@@ -89,7 +96,23 @@ def _check(args: argparse.Namespace) -> list[str]:
         probe.unlink()
     except OSError as exc:
         raise UsageError(f"--out: cannot write to {args.out} ({exc.strerror})") from None
+    if args.robot_model == "menagerie":
+        _check_menagerie()
     return names
+
+
+def _check_menagerie() -> None:
+    """Build the Menagerie robot model once here, so a missing or unfit model is one line."""
+    from experiment.sim.menagerie import MenagerieUnavailableError
+    from experiment.sim.menagerie_robot import build_menagerie_robot_model
+    from experiment.sim.scene import MugGrasp
+    from experiment.sim.scene_config import SceneConfig
+
+    scene = SceneConfig()
+    try:
+        build_menagerie_robot_model(scene, MugGrasp.for_scene(scene))
+    except (MenagerieUnavailableError, ValueError) as exc:
+        raise UsageError("--robot-model menagerie: " + " ".join(str(exc).split())) from None
 
 
 class _Progress:
@@ -120,7 +143,13 @@ def run(args: argparse.Namespace) -> int:
         return 2
     t0 = time.perf_counter()
     space = ActionSpace.paper()
-    study = StudySpec(n_subjects=args.subjects, n_trials=args.trials, seed=args.seed, space=space)
+    study = StudySpec(
+        n_subjects=args.subjects,
+        n_trials=args.trials,
+        seed=args.seed,
+        space=space,
+        robot_model=args.robot_model,
+    )
     jobs: list[tuple[str, int]] = []
     specs = {name: person_specs(study, name) for name in names}
     for name in names:

@@ -29,8 +29,11 @@ Were gravity in those torques, gravity work along the path would swamp the speed
 
 from __future__ import annotations
 
+import functools
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -55,6 +58,7 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _Q, _QD, _TAU = slice(0, 7), slice(7, 14), slice(14, 21)
 _MUG_POS, _MUG_QUAT = slice(21, 24), slice(24, 28)
 
+ROBOT_MODELS = ("builtin", "menagerie")  # the robot_model choices of SimRobotBackend
 MAX_HOLD = 60.0  # s, the longest the robot waits at C for the person
 HOLD_CHUNK = 1.0  # s, the cached hold at C grows by at least this much at a time
 
@@ -106,6 +110,15 @@ class SimRobotBackend:
         approach_windows: (start, end) fractions of Δt of the lift and of the move to C.
         return_windows: (start, end) fractions of Δt of the retreat and of the move home.
         settle_time: how long the arm settles at A under the mug's weight before t = 0, s.
+        robot_model: "builtin" (the Panda generated in `experiment.sim.panda`, offline) or
+            "menagerie" (the MuJoCo Menagerie Panda adapted by `experiment.sim.menagerie_robot`;
+            same joints, actuators and sensors, so everything below runs unchanged).
+        menagerie_root: a mujoco_menagerie checkout for "menagerie" (default
+            ``$MENAGERIE_ROOT``, else the ``mujoco-menagerie`` package).
+
+    Raises:
+        ValueError: a bad argument (named), or a Menagerie model that does not fit the Panda.
+        MenagerieUnavailableError: "menagerie" is asked for but cannot be loaded (names the fix).
     """
 
     def __init__(
@@ -120,6 +133,8 @@ class SimRobotBackend:
         approach_windows: tuple[tuple[float, float], ...] = ((0.0, 0.35), (0.2, 1.0)),
         return_windows: tuple[tuple[float, float], ...] = ((0.0, 0.3), (0.15, 1.0)),
         settle_time: float = 1.0,
+        robot_model: Literal["builtin", "menagerie"] = "builtin",
+        menagerie_root: str | os.PathLike[str] | None = None,
     ) -> None:
         if not isinstance(scene, SceneConfig):
             raise ValueError("scene: expected a SceneConfig")
@@ -142,10 +157,19 @@ class SimRobotBackend:
         self.return_windows = tuple(tuple(w) for w in return_windows)
         self.settle_time = v.nonnegative_scalar("settle_time", settle_time)
         self.timestep = TIMESTEP
-        self.model_held = build_robot_model(
+        if robot_model not in ROBOT_MODELS:
+            raise ValueError(f"robot_model: expected one of {ROBOT_MODELS}, got {robot_model!r}")
+        self.robot_model = robot_model
+        if robot_model == "menagerie":
+            from experiment.sim.menagerie_robot import build_menagerie_robot_model
+
+            build = functools.partial(build_menagerie_robot_model, root=menagerie_root)
+        else:
+            build = build_robot_model
+        self.model_held = build(
             scene, self.grasp, gains=self.gains, mug_mass=self.mug_mass, holding=True
         )
-        self.model_released = build_robot_model(
+        self.model_released = build(
             scene, self.grasp, gains=self.gains, mug_mass=self.mug_mass, holding=False
         )
         self._data = mujoco.MjData(self.model_held)

@@ -23,7 +23,7 @@ from server import audit, configs, session_store
 from server.db import models
 from server.db.codec import decode_signals_dict
 from server.deps import Ctx, CurrentUser, Principal, ReadDB, WriteDB
-from server.environments import check_simulated_grid
+from server.environments import check_robot_model, check_simulated_grid
 from server.errors import conflict, invalid, invalid_from, not_found
 from server.schemas.sessions import (
     MAX_SEED,
@@ -79,6 +79,10 @@ def create_session(body: SessionCreate, user: CurrentUser, db: WriteDB, ctx: Ctx
     seed = body.seed if body.seed is not None else secrets.randbelow(MAX_SEED + 1)
     source = body.human_source
     if source.kind == "synthetic" and not ctx.settings.environment_factory:
+        try:
+            check_robot_model(ctx.settings.robot_model)
+        except RuntimeError as exc:
+            raise conflict(str(exc)) from None
         try:
             check_simulated_grid(space)
         except ValueError as exc:

@@ -52,6 +52,15 @@ def lock_session(db: DBSession, session_id: int) -> models.Session | None:
     return db.execute(stmt).unique().scalar_one_or_none()
 
 
+def find_trial(db: DBSession, session_id: int, number: int) -> models.Trial | None:
+    """Trial `number` (1-based) of a session, or None if it has not been stored."""
+    return db.execute(
+        select(models.Trial).where(
+            models.Trial.session_id == session_id, models.Trial.number == number
+        )
+    ).scalar_one_or_none()
+
+
 def latest_snapshot(db: DBSession, session_id: int) -> models.PolicySnapshot:
     stmt = (
         select(models.PolicySnapshot)

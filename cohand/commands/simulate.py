@@ -189,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
         "comparison": comparison,
     }
     (args.out / "summary.json").write_text(
-        json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n",
+        json.dumps(summary, indent=2, allow_nan=False) + "\n",
         encoding="utf-8",
     )
     from cohand.report import render_report
@@ -210,10 +210,6 @@ def _csv_value(value: Any) -> Any:
     if isinstance(value, float):
         return repr(value)
     return value
-
-
-def _json_default(value: Any) -> Any:
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def _compare_row(policy: str, summary: dict[str, Any]) -> dict[str, Any]:

@@ -35,7 +35,9 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pylsl
@@ -119,7 +121,7 @@ def channel_labels(info: pylsl.StreamInfo) -> list[str]:
     return labels
 
 
-class _LslInlet:
+class _LslInlet(ABC):
     """Shared clock handling and guarded pulling for the two inlets."""
 
     def __init__(
@@ -153,7 +155,9 @@ class _LslInlet:
         self.host_minus_local = self._host_minus_local()
 
     def _check_layout(self) -> None:
-        """Refuse a stream whose full description does not fit (raise ValueError)."""
+        """Refuse a stream whose full description does not fit (raise ValueError); by default
+        every layout that passed the constructor's channel checks is accepted."""
+        return None
 
     def _host_minus_local(self) -> float:
         a = self.host_clock()
@@ -188,6 +192,17 @@ class _LslInlet:
             self.inlet.close_stream()
         except Exception as err:
             self._log.warn("close", f"LSL close failed: {err!r}", self.host_clock())
+
+    @abstractmethod
+    def pull(self) -> list[Any]:
+        """Everything received since the last pull (each inlet its own kind of sample)."""
+
+    async def run(self, interval: float = 0.02) -> None:
+        """Pull every `interval` seconds until cancelled."""
+        wait = v.positive_scalar("interval", interval)
+        while True:
+            self.pull()
+            await asyncio.sleep(wait)
 
 
 class LslMarkerInlet(_LslInlet):
@@ -250,13 +265,6 @@ class LslMarkerInlet(_LslInlet):
             events.append(event)
         self.pulled += len(events)
         return events
-
-    async def run(self, interval: float = 0.02) -> None:
-        """Pull every `interval` seconds until cancelled."""
-        wait = v.positive_scalar("interval", interval)
-        while True:
-            self.pull()
-            await asyncio.sleep(wait)
 
 
 class LslMotionInlet(_LslInlet):
@@ -335,10 +343,3 @@ class LslMotionInlet(_LslInlet):
             added += 1
         self.pulled += added
         return added
-
-    async def run(self, interval: float = 0.02) -> None:
-        """Pull every `interval` seconds until cancelled."""
-        wait = v.positive_scalar("interval", interval)
-        while True:
-            self.pull()
-            await asyncio.sleep(wait)

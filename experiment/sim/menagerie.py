@@ -58,27 +58,12 @@ def load_menagerie_panda(
         ValueError: `entry` is not a plain file name.
         MenagerieUnavailableError: neither source has the model (the message names the fix).
     """
-    _check_entry(entry)
-    base = root if root is not None else os.environ.get(MENAGERIE_ENV) or None
-    if base is not None:
-        path = menagerie_panda_path(base, entry)
-        if not path.is_file():
-            raise MenagerieUnavailableError(f"{MENAGERIE_ENV}: no file {path}; {_FIX}")
-        try:
-            return mujoco.MjModel.from_xml_path(str(path))
-        except ValueError as exc:
-            raise MenagerieUnavailableError(f"{path} does not compile ({exc}); {_FIX}") from exc
+    spec = menagerie_panda_spec(root, entry=entry)
     try:
-        package = importlib.import_module(PACKAGE)
-    except ImportError:
+        return spec.compile()
+    except ValueError as exc:
         raise MenagerieUnavailableError(
-            f"the mujoco-menagerie package is not installed; {_FIX}"
-        ) from None
-    try:
-        return package.get(PANDA_DIR).model(entry)
-    except Exception as exc:  # the package's own errors (offline, not cached, no such entry)
-        raise MenagerieUnavailableError(
-            f"mujoco-menagerie could not load {PANDA_DIR}/{entry} ({exc}); {_FIX}"
+            f"{PANDA_DIR}/{entry} does not compile ({exc}); {_FIX}"
         ) from exc
 
 

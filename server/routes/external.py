@@ -239,11 +239,7 @@ def _record(
         n_trials = ProtocolConfig.from_dict(row.protocol).n_trials
         if number > n_trials:
             raise not_found(f"trial {number} (the protocol has 1..{n_trials}) of session", row.id)
-        existing = db.execute(
-            select(models.Trial).where(
-                models.Trial.session_id == row.id, models.Trial.number == number
-            )
-        ).scalar_one_or_none()
+        existing = session_store.find_trial(db, row.id, number)
         if existing is not None:
             if not same_body(existing, parsed):
                 raise conflict(f"trial {number} is already recorded with a different body")

@@ -297,11 +297,7 @@ def list_trials(session_id: SessionId, user: CurrentUser, db: ReadDB) -> list[Tr
 
 def _trial(db: DBSession, session_id: int, number: int) -> models.Trial:
     get_session(db, session_id)
-    row = db.execute(
-        select(models.Trial).where(
-            models.Trial.session_id == session_id, models.Trial.number == number
-        )
-    ).scalar_one_or_none()
+    row = session_store.find_trial(db, session_id, number)
     if row is None:
         raise not_found(f"trial {number} of session", session_id)
     return row

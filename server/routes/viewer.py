@@ -19,10 +19,10 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Depends, HTTPException, Path, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
-from sqlalchemy import select
 from sqlalchemy.orm import Session as DBSession
 
 from experiment.actions import Action
+from server import session_store
 from server.db import models
 from server.deps import CurrentUser, ReadDB
 from server.errors import conflict, not_found
@@ -94,11 +94,7 @@ def _spec(db: DBSession, session_id: int) -> ViewSpec:
 
 
 def _trial(db: DBSession, session_id: int, number: int) -> models.Trial:
-    row = db.execute(
-        select(models.Trial).where(
-            models.Trial.session_id == session_id, models.Trial.number == number
-        )
-    ).scalar_one_or_none()
+    row = session_store.find_trial(db, session_id, number)
     if row is None:
         raise not_found(f"trial {number} of session", session_id)
     return row

@@ -15,12 +15,13 @@
    (`server.db.codec_v1`).
 
 Every figure is printed with the machine's load averages: on a shared machine compare the
-server's CPU time per request more than wall latency.
+server's CPU time per request (its body workers' included) more than wall latency.
 
 Usage: ``python benchmarks/bench_api.py [--posts 400] [--sessions 1000] [--only post rescore]
-[--forms json msgpack] [--http h11]``; SQLite in a temporary directory by default, or
-``--database-url postgresql+psycopg://...``. ``--http`` picks uvicorn's HTTP parser (default:
-uvicorn's own choice, httptools when it is installed).
+[--forms json msgpack] [--http h11] [--body-workers N]``; SQLite in a temporary directory by
+default, or ``--database-url postgresql+psycopg://...``. ``--http`` picks uvicorn's HTTP parser
+(default: uvicorn's own choice, httptools when it is installed); ``--body-workers`` the server's
+body worker processes (default: its own choice, `server.settings.default_body_workers`).
 """
 
 from __future__ import annotations
@@ -108,8 +109,12 @@ def as_form(body: bytes, form: str) -> bytes:
     return msgspec.msgpack.encode(msgspec.json.decode(body)) if form == "msgpack" else body
 
 
-def start_server(url: str, port: int, http: str | None = None) -> subprocess.Popen[bytes]:
+def start_server(
+    url: str, port: int, http: str | None = None, body_workers: int | None = None
+) -> subprocess.Popen[bytes]:
     env = {**os.environ, "COHAND_DATABASE_URL": url, "PYTHONPATH": repo_pythonpath(ROOT)}
+    if body_workers is not None:
+        env["COHAND_BODY_WORKERS"] = str(body_workers)
     cmd = uvicorn_command(port) + ([] if http is None else ["--http", http])
     proc = start_process(cmd, cwd=ROOT, env=env)
     wait_until_up(f"http://127.0.0.1:{port}", proc, timeout_s=120.0)
@@ -121,10 +126,30 @@ def load() -> str:
     return "load " + " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU time of process `pid` so far (Linux /proc), s."""
+def _own_cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _children(pid: int) -> list[int]:
+    out: list[int] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        out.extend(int(c) for c in (task / "children").read_text().split())
+    return out
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time so far of process `pid` and its live descendants (the server
+    and its body workers; Linux /proc), s."""
+    total, todo = 0.0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            total += _own_cpu_seconds(p)
+            todo.extend(_children(p))
+        except FileNotFoundError:  # exited meanwhile
+            continue
+    return total
 
 
 def bench_post(
@@ -205,6 +230,7 @@ def bench_concurrent(
     CPU time is counted over the whole run (session set-up included) per trial posted."""
     results: list[list[float]] = [[] for _ in range(n_clients)]
     cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
+    own0 = time.process_time()
 
     def run(k: int) -> None:
         with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
@@ -219,8 +245,10 @@ def bench_concurrent(
     a = np.asarray([x for r in results for x in r])
     cpu = ""
     if server_pid is not None:
-        per_post = (cpu_seconds(server_pid) - cpu0) / (n_clients * (posts + 10)) * 1e3
-        cpu = f"; server CPU {per_post:.1f} ms per request"
+        n_posts = n_clients * (posts + 10)
+        per_post = (cpu_seconds(server_pid) - cpu0) / n_posts * 1e3
+        client = (time.process_time() - own0) / n_posts * 1e3
+        cpu = f"; server CPU {per_post:.1f} ms, the clients' {client:.1f} ms per request"
     print(
         f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz), "
         f"n={a.size}: "
@@ -408,6 +436,9 @@ def main() -> None:
     ap.add_argument("--only", nargs="+", choices=PARTS, default=list(PARTS))
     ap.add_argument("--forms", nargs="+", choices=list(FORMS), default=list(FORMS))
     ap.add_argument("--http", choices=["h11", "httptools"], default=None)
+    ap.add_argument(
+        "--body-workers", type=int, default=None, help="the server's (default: its own choice)"
+    )
     args = ap.parse_args()
     only = set(args.only)
     if args.synthetic_trials and "storage" in only:
@@ -421,7 +452,9 @@ def main() -> None:
     create_user(db, Passwords(), USER, PASSWORD)
     study_id = fill_study(db, args.sessions, args.trials) if "export" in only else 0
     port = free_port()
-    proc = start_server(url, port, args.http)
+    proc = start_server(url, port, args.http, args.body_workers)
+    workers = "the default" if args.body_workers is None else args.body_workers
+    print(f"server: body workers {workers}")
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120) as c:
             c.post(

@@ -4,7 +4,8 @@ Start-up (lifespan) takes the database's runner lease (`server.lease`: one servi
 database; a second one fails to start with `LeaseHeldError`), applies the migrations
 (`alembic upgrade head`) and lets the session runner resume the sessions a previous process
 left running; shutdown stops the workers between frames (their sessions stay running, to be
-resumed next time), closes the engine and gives the lease up.
+resumed next time), closes the engine and gives the lease up. The body workers
+(`server.body_workers`) start before the runner resumes anything and stop at shutdown.
 
 Middleware, outermost first: the body limit (413), then `BrowserGuardMiddleware` (security
 headers, Origin / Sec-Fetch-Site check, JSON content type).
@@ -23,6 +24,7 @@ from fastapi.concurrency import run_in_threadpool
 from server import access, log_filters
 from server.blas import single_threaded_blas
 from server.body_limit import BodyLimitMiddleware
+from server.body_workers import BodyWorkers
 from server.db import migrate
 from server.db.engine import Database
 from server.deps import AppContext
@@ -94,6 +96,7 @@ def create_app(
         ),
         login_slots=CheckSlots(settings.login_max_concurrent),
         background=ThreadPoolExecutor(max_workers=2, thread_name_prefix="cohand-bg"),
+        bodies=BodyWorkers(settings.body_workers),
     )
     if viewer is not None:
         viewer.attach(runner)
@@ -112,6 +115,7 @@ def create_app(
             raise
         if viewer is not None:
             await run_in_threadpool(viewer.start)
+        await run_in_threadpool(ctx.bodies.start)
         await run_in_threadpool(runner.recover)
         await live.start()
         # Everything alive now (modules, models, schemas) lives as long as the server: keep it
@@ -127,6 +131,7 @@ def create_app(
             if viewer is not None:
                 await run_in_threadpool(viewer.stop)
             ctx.background.shutdown(wait=True)
+            await run_in_threadpool(ctx.bodies.stop)
             database.dispose()
             lease.release()
 

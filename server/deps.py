@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session
 from starlette.requests import HTTPConnection
 
 from server import audit
+from server.body_workers import BodyWorkers
 from server.db import models
 from server.db.base import utcnow
 from server.db.engine import Database
@@ -42,6 +43,7 @@ class AppContext:
     limiter: LoginLimiter
     login_slots: CheckSlots  # password checks allowed at once
     background: Executor  # CPU work that releases the GIL (zlib), off the request thread
+    bodies: BodyWorkers  # worker processes that read and encode posted trial bodies
 
     @property
     def trials(self) -> TrialService:

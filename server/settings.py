@@ -57,6 +57,15 @@ def prepare_database_location(url: str) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
 
 
+def default_body_workers() -> int:
+    """One body worker on a machine (or CPU set) of two or more cores, else none."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return 1 if cores >= 2 else 0
+
+
 class Settings(BaseSettings):
     """Everything the app factory and the commands need; one instance per app.
 
@@ -109,6 +118,10 @@ class Settings(BaseSettings):
             files, or ``MENAGERIE_ROOT``; checked when a synthetic session is created).
         ws_queue_size: events buffered per WebSocket client before it is disconnected.
         shutdown_grace_s: how long shutdown waits for a worker to finish its trial.
+        body_workers: processes, besides the serving one, that read posted raw-signal trial
+            bodies and encode them for storage (`server.body_workers`), so that several labs
+            posting at once use more than one core. Default: 1 on a machine (or CPU set) of
+            two or more cores, else 0; 0: the serving process reads every body itself.
     """
 
     model_config = SettingsConfigDict(env_prefix="COHAND_", extra="ignore")
@@ -139,6 +152,7 @@ class Settings(BaseSettings):
     robot_model: Literal["builtin", "menagerie"] = "builtin"
     ws_queue_size: int = Field(default=1000, ge=1)
     shutdown_grace_s: float = Field(default=30.0, ge=0.0)
+    body_workers: int = Field(default_factory=default_body_workers, ge=0, le=16)
 
     @field_validator("database_url")
     @classmethod

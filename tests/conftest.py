@@ -44,12 +44,15 @@ def server_settings(database_url: str) -> Any:
     from server.settings import Settings
 
     # Cheap argon2 parameters keep the suite fast; production uses the library defaults.
+    # No body worker processes: one per test app would start an interpreter per test
+    # (tests/test_server_body_workers.py runs the app with them).
     return Settings(
         database_url=database_url,
         argon2_time_cost=1,
         argon2_memory_kib=64,
         argon2_parallelism=1,
         shutdown_grace_s=30.0,
+        body_workers=0,
     )
 
 

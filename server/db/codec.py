@@ -149,9 +149,8 @@ def _encode_field(
         rows = np.flatnonzero(order >= k)
         if rows.size == width:
             y[:, k:] = y[:, k:] - y[:, k - 1 : -1]
-        else:
-            for r in rows:
-                y[r, k:] = y[r, k:] - y[r, k - 1 : -1]
+        else:  # the right side is a copy (fancy indexing): each row as if done alone
+            y[rows, k:] = y[rows, k:] - y[rows, k - 1 : -1]
     none = np.empty(0, dtype=np.int64)
     idx = [np.flatnonzero(~exact[:, c]) if use[c] else none for c in range(width)]
     return (

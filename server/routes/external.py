@@ -14,12 +14,14 @@
   offsets (`server.live.trial`). 409 if the session's streams are not received, 422 (loc
   ["live", <stream>]) if they do not cover the trial.
 
-The body is read in the thread pool: a plainly well-formed raw-signals body is decoded
-straight into arrays by `server.schemas.signals_json` (typed, strict), any other by
-pydantic-core and the pydantic schemas, which name what is wrong; both accept the same bodies
-with the same numbers. The raw signals are stored in the compact binary form of
-`server.db.codec` (bit-exact), and the body's SHA-256 recognises a re-post (else the two are
-compared as values). Recording goes through `server.services.trials`.
+A plainly well-formed raw-signals body is decoded straight into arrays by
+`server.schemas.signals_json` (typed, strict), any other by pydantic-core and the pydantic
+schemas, which name what is wrong; both accept the same bodies with the same numbers. The raw
+signals are stored in the compact binary form of `server.db.codec` (bit-exact), and the
+body's SHA-256 recognises a re-post (else the two are compared as values). While other trials
+are being posted too, a large body is read and encoded in a body worker process when the
+server has one idle (`server.body_workers`); else, and for the checked path and the recording
+(`server.services.trials`), in the thread pool.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from experiment.sensors.live_source import LiveHumanSeries
 from experiment.session import SessionEngine
 from experiment.signals import TrialSignals
 from server import session_store
+from server.body_workers import PreparedBody
 from server.db import models
 from server.db.codec import (
     REQUEST_LEVEL,
@@ -123,6 +126,7 @@ class ParsedTrial:
     live: LiveTrialRequest | None = None
     value: dict[str, Any] | None = None
     msgpack: bool = False
+    blob: bytes | None = None  # the stored form of `signals`, when a body worker made it
 
     @cached_property
     def data(self) -> dict[str, Any]:
@@ -442,10 +446,13 @@ def _submission(parsed: ParsedTrial, live: LiveAssembly | None) -> TrialSubmissi
         )
     assert parsed.signals is not None
     # Encoded before the session is locked, so the write transaction stays short.
+    blob = parsed.blob
+    if blob is None:
+        blob = encode_signals(parsed.signals, REQUEST_LEVEL, REQUEST_PROBE)
     return TrialSubmission(
         source="signals",
         signals=parsed.signals,
-        blob=encode_signals(parsed.signals, REQUEST_LEVEL, REQUEST_PROBE),
+        blob=blob,
         request_sha256=parsed.sha256,
         same_as=same,
     )
@@ -504,6 +511,19 @@ async def post_trial(
     return await run_in_threadpool(_post, ctx, user, session_id, number, raw, service, media)
 
 
+def _prepared(raw: bytes, media: str, prepared: PreparedBody) -> ParsedTrial:
+    """A body a worker read on the fast path (the same `ParsedTrial` as `parse_trial_body`
+    would give, with the stored form already encoded)."""
+    return ParsedTrial(
+        raw,
+        prepared.sha256,
+        prepared.signals,
+        None,
+        msgpack=media == MSGPACK,
+        blob=prepared.blob,
+    )
+
+
 def _post(
     ctx: AppContext,
     user: Principal,
@@ -513,9 +533,16 @@ def _post(
     service: LiveService | None = None,
     media: str = JSON,
 ) -> TrialAnswer:
-    parsed = parse_trial_body(raw, media)
-    live = _assemble(ctx, service, session_id, number, parsed.live)
-    answer = _record(ctx, user, session_id, number, parsed, live)
+    """Read a posted trial's body (in a body worker while other trials are posted too, when
+    one is idle) and record it."""
+    with ctx.bodies.request():
+        prepared = ctx.bodies.prepare(raw, media == MSGPACK)
+        if prepared is None:
+            parsed = parse_trial_body(raw, media)
+        else:
+            parsed = _prepared(raw, media, prepared)
+        live = _assemble(ctx, service, session_id, number, parsed.live)
+        answer = _record(ctx, user, session_id, number, parsed, live)
     if service is not None and parsed.live is not None and answer.status != "running":
         service.request_sync()  # the session ended: release its receivers now
     return answer

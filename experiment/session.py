@@ -94,12 +94,25 @@ class SessionEngine:
             self._planned = PlannedTrial(trial, self.protocol.phase(trial), self.space.action(arm))
         return self._planned
 
-    def complete(self, trial: int, signals: TrialSignals) -> TrialResult:
-        """Score the trial's raw signals (score_trial) and learn from its reward."""
+    def complete(
+        self,
+        trial: int,
+        signals: TrialSignals,
+        scored: tuple[ScoringConfig, TrialMetrics] | None = None,
+    ) -> TrialResult:
+        """Score the trial's raw signals (score_trial) and learn from its reward.
+
+        `scored`: (config, metrics) when `score_trial(signals, config)` was computed already
+        (e.g. in another process); the metrics are used only if `config` is this engine's
+        own scoring configuration (the same object: it is frozen), else the signals are
+        scored again."""
         if self.scoring is None:
             raise ValueError("scoring: this session has no scoring configuration (E_max unset)")
         planned = self._expect(trial)
-        metrics = score_trial(signals, self.scoring)
+        if scored is not None and scored[0] is self.scoring:
+            metrics = scored[1]
+        else:
+            metrics = score_trial(signals, self.scoring)
         scores = {
             "c_cognitive": metrics.c_cognitive,
             "c_physical": metrics.c_physical,

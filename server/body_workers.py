@@ -10,11 +10,14 @@ processes (`Settings.body_workers`) while the serving process records other tria
 recording transaction itself (lock, score, store, commit) stays in the serving process, which
 owns the sessions' engines.
 
-`prepare(raw, msgpack)` is what a worker runs: the fast path and, when it accepts the body,
-the stored encoding and the body's SHA-256, with the functions the serving process would call
-(so the same bytes). It gives None when the fast path is not sure of the body; the route then
-reads the body itself on its checked path, which names what is wrong. So a worker never
-decides a refusal, and every answer is the one the serving process alone would give.
+`prepare(raw, msgpack, scoring)` is what a worker runs: the fast path and, when it accepts the
+body, the stored encoding, the body's SHA-256 and, given the session's scoring configuration
+(that of the engine kept for the session, `EngineCache.scoring_of`), the trial's metrics, with
+the functions the serving process would call (so the same bytes and numbers; the recording
+uses the metrics only if the engine that records the trial has that very configuration, else
+it scores the signals itself). It gives None when the fast path is not sure of the body; the
+route then reads the body itself on its checked path, which names what is wrong. So a worker
+never decides a refusal, and every answer is the one the serving process alone would give.
 
 `BodyWorkers.prepare` is called on a request's thread, inside `BodyWorkers.request()` (which
 counts the trial posts being handled). A body goes to a worker only while another trial post is
@@ -49,7 +52,9 @@ from multiprocessing import get_context
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 
+from experiment.metrics import ScoringConfig, TrialMetrics, score_trial
 from experiment.signals import TrialSignals
+from server.blas import single_threaded_blas
 from server.db.codec import REQUEST_LEVEL, REQUEST_PROBE, encode_signals
 from server.schemas.signals_json import fast_signals
 from server.schemas.signals_msgpack import fast_signals_msgpack
@@ -63,7 +68,6 @@ LIVE_MARKER = b"t_end"
 START_TIMEOUT_S = 60.0
 ANSWER_TIMEOUT_S = 30.0
 _READY = b"ready"
-_JSON, _MSGPACK = b"j", b"m"
 
 
 @dataclass(frozen=True)
@@ -74,21 +78,31 @@ class PreparedBody:
         signals: the checked signals (as the fast path gives them).
         blob: their stored form (`encode_signals` with the request path's settings).
         sha256: hex SHA-256 of the posted bytes (recognises a re-post).
+        metrics: `score_trial(signals, scoring)` for the `scoring` given to `prepare`; None
+            without one, or when the signals do not suit it (the recording then scores them
+            and meets the error itself).
     """
 
     signals: TrialSignals
     blob: bytes
     sha256: str
+    metrics: TrialMetrics | None = None
 
 
-def prepare(raw: bytes, msgpack: bool) -> PreparedBody | None:
-    """Read `raw` on the fast path (JSON, or MessagePack when `msgpack`) and encode it for
-    storage; None when the fast path does not accept the body."""
+def prepare(raw: bytes, msgpack: bool, scoring: ScoringConfig | None = None) -> PreparedBody | None:
+    """Read `raw` on the fast path (JSON, or MessagePack when `msgpack`), encode it for storage
+    and score it with `scoring` if given; None when the fast path does not accept the body."""
     signals = fast_signals_msgpack(raw) if msgpack else fast_signals(raw)
     if signals is None:
         return None
     blob = encode_signals(signals, REQUEST_LEVEL, REQUEST_PROBE)
-    return PreparedBody(signals, blob, hashlib.sha256(raw).hexdigest())
+    metrics = None
+    if scoring is not None:
+        try:
+            metrics = score_trial(signals, scoring)
+        except ValueError:  # e.g. joints other than the configuration's
+            metrics = None
+    return PreparedBody(signals, blob, hashlib.sha256(raw).hexdigest(), metrics)
 
 
 def wanted(raw: bytes) -> bool:
@@ -97,18 +111,21 @@ def wanted(raw: bytes) -> bool:
 
 
 def _serve(conn: Connection) -> None:
-    """A worker's loop: a request is one form byte and the body; the answer is the pickled
-    `prepare` result (None also when it failed: the serving process then meets the failure
-    itself). Ends when the serving process closes its end."""
+    """A worker's loop: a request is two messages, the pickled (msgpack, the scoring
+    configuration's `to_dict()` or None) and the body;
+    the answer is the pickled `prepare` result (None also when it failed: the serving process
+    then meets the failure itself). Ends when the serving process closes its end."""
+    single_threaded_blas()  # as in the serving process (the same sums, no spinning threads)
     conn.send_bytes(_READY)
     while True:
         try:
-            message = conn.recv_bytes()
+            msgpack, scoring = pickle.loads(conn.recv_bytes())
+            raw = conn.recv_bytes()
         except (EOFError, OSError):
             return
-        view = memoryview(message)
         try:
-            answer = prepare(bytes(view[1:]), view[:1] == _MSGPACK)
+            config = None if scoring is None else ScoringConfig.from_dict(scoring)
+            answer = prepare(raw, msgpack, config)
         except Exception:  # the serving process reads the body again and meets it itself
             answer = None
         conn.send_bytes(pickle.dumps(answer, protocol=pickle.HIGHEST_PROTOCOL))
@@ -212,19 +229,24 @@ class BodyWorkers:
             with self._lock:
                 self._active -= 1
 
-    def prepare(self, raw: bytes, msgpack: bool) -> PreparedBody | None:
-        """`prepare(raw, msgpack)` in an idle worker, blocking until it answers; None when the
-        request is the only one (`share_from`), no worker is idle, the body is not worth
-        sending (`wanted`), the fast path did not accept it, or the worker failed (then a new
-        one is started in the background)."""
+    def prepare(
+        self, raw: bytes, msgpack: bool, scoring: ScoringConfig | None = None
+    ) -> PreparedBody | None:
+        """`prepare(raw, msgpack, scoring)` in an idle worker, blocking until it answers; None
+        when the request is the only one (`share_from`), no worker is idle, the body is not
+        worth sending (`wanted`), the fast path did not accept it, or the worker failed (then a
+        new one is started in the background)."""
         if self._active < self.share_from or not wanted(raw):
             return None
+        # the configuration travels as its plain form (ScoringConfig holds a read-only mapping)
+        header = (msgpack, None if scoring is None else scoring.to_dict())
         try:
             worker = self._idle.get_nowait()
         except queue.Empty:
             return None
         try:
-            worker.conn.send_bytes((_MSGPACK if msgpack else _JSON) + raw)
+            worker.conn.send_bytes(pickle.dumps(header, pickle.HIGHEST_PROTOCOL))
+            worker.conn.send_bytes(raw)
             if not worker.conn.poll(ANSWER_TIMEOUT_S):
                 raise TimeoutError("a body worker did not answer")
             answer = pickle.loads(worker.conn.recv_bytes())

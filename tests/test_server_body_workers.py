@@ -249,3 +249,41 @@ def test_a_lone_trial_post_is_read_in_place(worker_client) -> None:
             got = bodies.prepare(raw, False)
     assert got is not None and got.sha256 == hashlib.sha256(raw).hexdigest()
     assert bodies.sent == sent + 1
+
+
+def test_a_worker_scores_a_body_for_the_sessions_kept_engine(worker_client, monkeypatch) -> None:
+    """From the second trial on (an engine is kept for the session), the worker scores the body
+    too: the serving process does not score it again, and the metrics are those worked by
+    hand; a trial whose engine is rebuilt is scored in the serving process."""
+    import experiment.session
+
+    c = worker_client
+    s = _new_session(c, "P-score")
+    calls = []
+    real = experiment.session.score_trial
+    monkeypatch.setattr(experiment.session, "score_trial", lambda *a: calls.append(1) or real(*a))
+    json_type = {"content-type": "application/json"}
+    url = f"/api/sessions/{s}/trials"
+    r = c.post(f"{url}/1", content=_raw(long_hand_signals(), "json"), headers=json_type)
+    assert r.status_code == 200 and len(calls) == 1  # no engine kept yet: scored here
+    r = c.post(
+        f"{url}/2", content=_raw(long_hand_signals(t_human_start=1.0), "json"), headers=json_type
+    )
+    assert r.status_code == 200, r.text
+    assert len(calls) == 1  # scored by the worker
+    m = r.json()["metrics"]
+    # exactly the metrics the serving process computes with the session's configuration
+    body = parse_trial_body(_raw(long_hand_signals(t_human_start=1.0), "json")).signals
+    assert body is not None
+    here = real(body, c.app.state.ctx.trials.engines.scoring_of(s))
+    assert {k: m[k] for k in here.to_dict() if k != "weights"} == {
+        k: v for k, v in here.to_dict().items() if k != "weights"
+    }
+    assert m["tau"] == pytest.approx(0.2) and m["energy"] == pytest.approx(4.0)
+    assert m["c_physical"] == pytest.approx(1.0)
+    c.app.state.ctx.trials.engines.forget(s)  # the next trial rebuilds its engine
+    r = c.post(
+        f"{url}/3", content=_raw(long_hand_signals(t_human_start=3.0), "json"), headers=json_type
+    )
+    assert r.status_code == 200 and len(calls) == 2
+    assert r.json()["metrics"]["tau"] == pytest.approx(0.6)

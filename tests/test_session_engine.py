@@ -66,6 +66,28 @@ def test_complete_scores_the_signals_and_updates_policy():
     assert result.index_values[planned.action.index] != float("inf")
 
 
+def test_complete_takes_metrics_scored_elsewhere_only_with_its_own_config():
+    """Metrics computed before the trial was recorded (by another process) are used when they
+    were scored with the engine's own configuration object, else the signals are scored."""
+    import dataclasses
+
+    from experiment.metrics import score_trial
+
+    engine = _engine()
+    signals = _signals(2.0)
+    # metrics of other signals (E = 4 J): the reward they give shows which metrics were used
+    other = score_trial(_signals(4.0), engine.scoring)
+    assert other.reward != pytest.approx(2.5 / 3)
+    used = engine.complete(1, signals, (engine.scoring, other))
+    assert used.metrics == other and used.reward == other.reward
+    # an equal configuration that is not the engine's own: scored again (reward 0.8333...)
+    twin = dataclasses.replace(engine.scoring)
+    assert twin == engine.scoring and twin is not engine.scoring
+    scored = engine.complete(2, signals, (twin, other))
+    assert scored.reward == pytest.approx(2.5 / 3)
+    assert scored.metrics == score_trial(signals, engine.scoring)
+
+
 def test_complete_scores_from_a_lab_uses_equal_weights():
     engine = _engine()
     result = engine.complete_scores(1, 0.6, 0.9, 0.3)

@@ -40,6 +40,7 @@ from pydantic import ValidationError
 from sqlalchemy.orm import Session as DBSession
 
 from experiment.actions import Action
+from experiment.metrics import ScoringConfig, TrialMetrics
 from experiment.protocol import SessionStatus
 from experiment.sensors.live_source import LiveHumanSeries
 from experiment.session import SessionEngine
@@ -127,6 +128,7 @@ class ParsedTrial:
     value: dict[str, Any] | None = None
     msgpack: bool = False
     blob: bytes | None = None  # the stored form of `signals`, when a body worker made it
+    scored: tuple[ScoringConfig, TrialMetrics] | None = None  # a body worker's metrics
 
     @cached_property
     def data(self) -> dict[str, Any]:
@@ -452,6 +454,7 @@ def _submission(parsed: ParsedTrial, live: LiveAssembly | None) -> TrialSubmissi
     return TrialSubmission(
         source="signals",
         signals=parsed.signals,
+        scored=parsed.scored,
         blob=blob,
         request_sha256=parsed.sha256,
         same_as=same,
@@ -511,9 +514,14 @@ async def post_trial(
     return await run_in_threadpool(_post, ctx, user, session_id, number, raw, service, media)
 
 
-def _prepared(raw: bytes, media: str, prepared: PreparedBody) -> ParsedTrial:
+def _prepared(
+    raw: bytes, media: str, prepared: PreparedBody, scoring: ScoringConfig | None
+) -> ParsedTrial:
     """A body a worker read on the fast path (the same `ParsedTrial` as `parse_trial_body`
-    would give, with the stored form already encoded)."""
+    would give, with the stored form already encoded and, given `scoring`, the metrics)."""
+    scored = None
+    if scoring is not None and prepared.metrics is not None:
+        scored = (scoring, prepared.metrics)
     return ParsedTrial(
         raw,
         prepared.sha256,
@@ -521,6 +529,7 @@ def _prepared(raw: bytes, media: str, prepared: PreparedBody) -> ParsedTrial:
         None,
         msgpack=media == MSGPACK,
         blob=prepared.blob,
+        scored=scored,
     )
 
 
@@ -536,11 +545,12 @@ def _post(
     """Read a posted trial's body (in a body worker while other trials are posted too, when
     one is idle) and record it."""
     with ctx.bodies.request():
-        prepared = ctx.bodies.prepare(raw, media == MSGPACK)
+        scoring = ctx.trials.engines.scoring_of(session_id)
+        prepared = ctx.bodies.prepare(raw, media == MSGPACK, scoring)
         if prepared is None:
             parsed = parse_trial_body(raw, media)
         else:
-            parsed = _prepared(raw, media, prepared)
+            parsed = _prepared(raw, media, prepared, scoring)
         live = _assemble(ctx, service, session_id, number, parsed.live)
         answer = _record(ctx, user, session_id, number, parsed, live)
     if service is not None and parsed.live is not None and answer.status != "running":

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
+from experiment.metrics import ScoringConfig
 from experiment.session import SessionEngine
 from experiment.session_status import SessionStatus
 from server.db import models
@@ -96,6 +97,14 @@ class EngineCache:
             self._entries.move_to_end(row.id)
             while len(self._entries) > self.capacity:
                 self._entries.popitem(last=False)
+
+    def scoring_of(self, session_id: int) -> ScoringConfig | None:
+        """The scoring configuration of the session's kept engine, if one is kept (for scoring
+        a body before the session is locked; `SessionEngine.complete` uses such metrics only
+        if the engine that records the trial has that very configuration)."""
+        with self._lock:
+            entry = self._entries.get(session_id)
+        return None if entry is None else entry[1].scoring
 
     def forget(self, session_id: int) -> None:
         with self._lock:

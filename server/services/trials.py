@@ -43,6 +43,7 @@ from pydantic import JsonValue
 from sqlalchemy.orm import Session as DBSession
 
 from experiment.actions import Action
+from experiment.metrics import ScoringConfig, TrialMetrics
 from experiment.protocol import ProtocolConfig, SessionStatus
 from experiment.session import SessionEngine, TrialResult
 from experiment.signals import TrialSignals
@@ -168,6 +169,9 @@ class TrialSubmission:
         recording: a simulated trial's replay (`server.viewer.recording`).
         same_as: for a trial already stored: whether this submission says the same thing
             (then the stored trial is the answer); None: a stored trial is a conflict.
+        scored: (scoring configuration, metrics) when the raw signals were scored already
+            (by a body worker); used only if the recording engine has that very configuration
+            (`SessionEngine.complete`).
     """
 
     source: TrialSource
@@ -180,6 +184,7 @@ class TrialSubmission:
     meta: JsonObject | None = None
     recording: bytes | None = None
     same_as: Callable[[models.Trial], bool] | None = None
+    scored: tuple[ScoringConfig, TrialMetrics] | None = None
 
 
 @dataclass
@@ -311,7 +316,7 @@ class TrialService:
             signals = submission.signals
             if not isinstance(signals, TrialSignals):
                 signals = signals(db, row, action)
-            result = engine.complete(number, signals)
+            result = engine.complete(number, signals, submission.scored)
         except ValueError as exc:
             raise InvalidTrialError(exc) from None
         blob = submission.blob

@@ -45,6 +45,7 @@ import hashlib
 import logging
 import pickle
 import queue
+import signal
 import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -116,6 +117,9 @@ def _serve(conn: Connection) -> None:
     the answer is the pickled `prepare` result (None also when it failed: the serving process
     then meets the failure itself). Ends when the serving process closes its end."""
     single_threaded_blas()  # as in the serving process (the same sums, no spinning threads)
+    # Ctrl-C in a terminal reaches the whole process group: the serving process stops its
+    # workers itself (by closing their pipes) once its requests are done.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     conn.send_bytes(_READY)
     while True:
         try:

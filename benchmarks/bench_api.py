@@ -4,7 +4,8 @@
    robot series at 60 Hz, two arm joints, a 7-joint robot): parsed, scored (Eqs. 2–13),
    stored with the policy state in one transaction, and answered with the next action.
    Latency per request, p50 and p99. Also with the robot at 1 kHz, for reference.
-   And with 4 external sessions posting at once (one client thread each). Each series is run
+   And with 4 external sessions posting at once (one client process each, as four rigs would
+   be; ``--clients threads``: one thread each of the benchmark's process). Each series is run
    with the body as JSON and as MessagePack (``--forms json msgpack``, the same values).
 2. ``POST /api/sessions/{id}/rescore`` with ``{}`` of a 50-trial session (robot at 1 kHz).
 3. ``GET /api/export/studies/{id}.csv`` of 1,000 sessions × 50 trials (long format),
@@ -28,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import os
 import subprocess
 import sys
@@ -35,6 +37,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import httpx
 import msgspec
@@ -217,6 +220,25 @@ def bench_post(
     return completed
 
 
+def _client_process(
+    base_url: str,
+    cookies: dict[str, str],
+    posts: int,
+    label: str,
+    form: str,
+    go: Any,
+    out: Any,
+) -> None:
+    """One external session's client in a process of its own: waits for `go`, then puts
+    (latencies in ms, its CPU seconds) on `out`."""
+    latencies: list[float] = []
+    with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
+        go.wait()
+        cpu0 = time.process_time()
+        bench_post(ck, posts, 60.0, label, None, quiet=True, latencies=latencies, form=form)
+        out.put((latencies, time.process_time() - cpu0))
+
+
 def bench_concurrent(
     base_url: str,
     posts: int,
@@ -224,34 +246,66 @@ def bench_concurrent(
     server_pid: int | None = None,
     n_clients: int = 4,
     form: str = "json",
+    clients: str = "processes",
 ) -> None:
     """`n_clients` external sessions (one participant and client each) posting at once, on
-    one login (logging in four times at once would meet the login rate limit). The server's
-    CPU time is counted over the whole run (session set-up included) per trial posted."""
-    results: list[list[float]] = [[] for _ in range(n_clients)]
+    one login (logging in four times at once would meet the login rate limit). Each client
+    is a process of its own (`clients` "processes", as separate rigs would be: no client
+    waits for another's interpreter lock to read its answer) or a thread of this one
+    ("threads", as figures before the option were measured). The server's CPU time is
+    counted over the whole run (session set-up included) per trial posted."""
+    results: list[list[float]] = []
+    client_cpu = 0.0
     cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
-    own0 = time.process_time()
+    if clients == "threads":
+        results = [[] for _ in range(n_clients)]
+        own0 = time.process_time()
 
-    def run(k: int) -> None:
-        with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
-            label = f"conc{k}-{form}"
-            bench_post(ck, posts, 60.0, label, None, quiet=True, latencies=results[k], form=form)
+        def run(k: int) -> None:
+            with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
+                lat = results[k]
+                bench_post(
+                    ck, posts, 60.0, f"conc{k}-{form}", None, quiet=True, latencies=lat, form=form
+                )
 
-    threads = [threading.Thread(target=run, args=(k,)) for k in range(n_clients)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
+        threads = [threading.Thread(target=run, args=(k,)) for k in range(n_clients)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        client_cpu = time.process_time() - own0
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        go, out = ctx.Event(), ctx.Queue()
+        jar = {c.name: c.value for c in cookies.jar if c.value is not None}
+        procs = [
+            ctx.Process(
+                target=_client_process,
+                args=(base_url, jar, posts, f"conc{k}-{form}-p", form, go, out),
+            )
+            for k in range(n_clients)
+        ]
+        for proc in procs:
+            proc.start()
+        time.sleep(3.0)  # let every client import and connect before they start together
+        cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
+        go.set()
+        for _ in procs:
+            latencies, cpu = out.get(timeout=600)
+            results.append(latencies)
+            client_cpu += cpu
+        for proc in procs:
+            proc.join()
     a = np.asarray([x for r in results for x in r])
     cpu = ""
     if server_pid is not None:
         n_posts = n_clients * (posts + 10)
         per_post = (cpu_seconds(server_pid) - cpu0) / n_posts * 1e3
-        client = (time.process_time() - own0) / n_posts * 1e3
+        client = client_cpu / n_posts * 1e3
         cpu = f"; server CPU {per_post:.1f} ms, the clients' {client:.1f} ms per request"
     print(
-        f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz), "
-        f"n={a.size}: "
+        f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz, client "
+        f"{clients}), n={a.size}: "
         f"p50 {np.percentile(a, 50):.1f} ms, p99 {np.percentile(a, 99):.1f} ms, "
         f"max {a.max():.1f} ms{cpu} ({load()})"
     )
@@ -436,6 +490,7 @@ def main() -> None:
     ap.add_argument("--only", nargs="+", choices=PARTS, default=list(PARTS))
     ap.add_argument("--forms", nargs="+", choices=list(FORMS), default=list(FORMS))
     ap.add_argument("--http", choices=["h11", "httptools"], default=None)
+    ap.add_argument("--clients", choices=["processes", "threads"], default="processes")
     ap.add_argument(
         "--body-workers", type=int, default=None, help="the server's (default: its own choice)"
     )
@@ -477,6 +532,7 @@ def main() -> None:
                         c.cookies,
                         proc.pid,
                         form=form,
+                        clients=args.clients,
                     )
             if done and "rescore" in only:
                 bench_rescore(c, done[0], db, proc.pid)

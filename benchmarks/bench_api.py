@@ -388,8 +388,9 @@ def bench_synthetic_storage(n_trials: int) -> None:
         )
 
 
-def fill_study(db: Database, n_sessions: int, n_trials: int) -> int:
-    """A study of `n_sessions` completed sessions × `n_trials` scored trials (bulk insert)."""
+def fill_study(db: Database, n_sessions: int, n_trials: int, owner: str | None = None) -> int:
+    """A study of `n_sessions` completed sessions × `n_trials` scored trials (bulk insert),
+    owned by the user named `owner` if given (else only an administrator sees it)."""
     rng = np.random.default_rng(1)
     now = utcnow()
     with db.write() as s:
@@ -407,6 +408,9 @@ def fill_study(db: Database, n_sessions: int, n_trials: int) -> int:
         )
         s.add(study)
         s.flush()
+        if owner is not None:
+            user_id = s.execute(select(models.User.id).where(models.User.username == owner))
+            s.add(models.StudyMember(study_id=study.id, user_id=user_id.scalar_one(), role="owner"))
         participants = [models.Participant(code=f"E{i:05d}") for i in range(n_sessions)]
         s.add_all(participants)
         s.flush()
@@ -505,7 +509,7 @@ def main() -> None:
     db = Database(url)
     migrate.upgrade(db.engine)
     create_user(db, Passwords(), USER, PASSWORD)
-    study_id = fill_study(db, args.sessions, args.trials) if "export" in only else 0
+    study_id = fill_study(db, args.sessions, args.trials, owner=USER) if "export" in only else 0
     port = free_port()
     proc = start_server(url, port, args.http, args.body_workers)
     workers = "the default" if args.body_workers is None else args.body_workers

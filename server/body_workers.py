@@ -33,6 +33,9 @@ read against its streams.
 
 Workers are started with ``spawn`` (a fresh interpreter: the server's threads, locks and
 database connections are not copied into it) when the app starts, and stopped when it stops.
+``spawn`` imports the program's main module again in each worker, so a script that builds and
+serves the app at import time must do so under ``if __name__ == "__main__":`` (`cohand serve`
+and ``uvicorn server.app:create_app --factory`` do), or set ``COHAND_BODY_WORKERS=0``.
 A worker that dies (killed, out of memory) or does not answer within `ANSWER_TIMEOUT_S` is
 stopped; the request that met it is read in the serving process and a new worker is started in
 the background for the next ones.

@@ -16,14 +16,13 @@ import msgspec
 import pytest
 from fastapi import HTTPException
 from pydantic import ValidationError
-from sqlalchemy import select
 
 from server.body_workers import MIN_BYTES, BodyWorkers, prepare, wanted
-from server.db import models
 from server.db.codec import REQUEST_LEVEL, REQUEST_PROBE, encode_signals
 from server.routes.external import parse_trial_body
 from server.settings import Settings, default_body_workers
 from tests.test_server_external import hand_signals
+from tests.test_server_msgpack import stored_blobs
 
 MSGPACK = {"content-type": "application/msgpack"}
 
@@ -42,16 +41,6 @@ def long_hand_signals(n: int = 600, t_human_start: float = 2.0) -> dict[str, Any
 
 def _raw(body: dict[str, Any], form: str) -> bytes:
     return msgspec.msgpack.encode(body) if form == "msgpack" else msgspec.json.encode(body)
-
-
-def _blobs(client: Any, session_id: int) -> list[bytes]:
-    with client.app.state.ctx.database.read() as db:
-        rows = db.execute(
-            select(models.Trial.signals)
-            .where(models.Trial.session_id == session_id)
-            .order_by(models.Trial.number)
-        )
-        return [bytes(b) for (b,) in rows]
 
 
 def _alive(pid: int) -> bool:
@@ -176,7 +165,7 @@ def test_a_trial_read_by_a_worker_is_stored_and_scored_as_in_process(worker_clie
         # stored exactly as the serving process itself encodes the same body
         here = [parse_trial_body(raw, headers["content-type"]).signals for raw in raws]
         want = [encode_signals(x, REQUEST_LEVEL, REQUEST_PROBE) for x in here if x is not None]
-        assert _blobs(c, s) == want
+        assert stored_blobs(c, s) == want
         # a re-post of the same bytes is the same trial
         again = c.post(f"/api/sessions/{s}/trials/2", content=raws[1], headers=headers)
         assert again.status_code == 200 and again.json() == answers[1]

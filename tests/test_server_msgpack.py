@@ -23,7 +23,8 @@ MSGPACK = {"content-type": "application/msgpack"}
 SCORES = {"c_cognitive": 0.5, "c_physical": 0.25, "c_energy": 1}
 
 
-def _blobs(client, session_id: int) -> list[bytes]:
+def stored_blobs(client, session_id: int) -> list[bytes]:
+    """The stored raw-signal blobs of a session's trials, in trial order."""
     with client.app.state.ctx.database.read() as db:
         rows = db.execute(
             select(models.Trial.signals)
@@ -52,8 +53,8 @@ def test_a_msgpack_trial_is_stored_and_scored_as_its_json_twin(client, new_sessi
         for answer in (answer_json, answer_pack):
             assert answer["next"] is None or answer["next"].pop("session_id") in (a["id"], b["id"])
         assert answer_pack == answer_json
-    assert _blobs(client, b["id"]) == _blobs(client, a["id"])
-    assert len(_blobs(client, a["id"])) == 3
+    assert stored_blobs(client, b["id"]) == stored_blobs(client, a["id"])
+    assert len(stored_blobs(client, a["id"])) == 3
     stored = client.get(f"/api/sessions/{b['id']}/trials/1/signals").json()
     assert {k: stored[k] for k in hand_signals()} == hand_signals()
 

@@ -5,7 +5,9 @@
    stored with the policy state in one transaction, and answered with the next action.
    Latency per request, p50 and p99. Also with the robot at 1 kHz, for reference.
    And with 4 external sessions posting at once (one client process each, as four rigs would
-   be; ``--clients threads``: one thread each of the benchmark's process). Each series is run
+   be; ``--clients threads``: one thread each of the benchmark's process), 400 posts each by
+   default (``--concurrent-posts``: 1,600 latencies, so that p99 is not the 4th-slowest of
+   400, which swings by tens of ms between runs here). Each series is run
    with the body as JSON and as MessagePack (``--forms json msgpack``, the same values).
 2. ``POST /api/sessions/{id}/rescore`` with ``{}`` of a 50-trial session (robot at 1 kHz).
 3. ``GET /api/export/studies/{id}.csv`` of 1,000 sessions × 50 trials (long format),
@@ -489,7 +491,7 @@ def main() -> None:
     ap.add_argument("--posts", type=int, default=400)
     ap.add_argument("--sessions", type=int, default=1000)
     ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--concurrent-posts", type=int, default=100)
+    ap.add_argument("--concurrent-posts", type=int, default=400)
     ap.add_argument("--synthetic-trials", type=int, default=50)
     ap.add_argument("--only", nargs="+", choices=PARTS, default=list(PARTS))
     ap.add_argument("--forms", nargs="+", choices=list(FORMS), default=list(FORMS))

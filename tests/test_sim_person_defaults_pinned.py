@@ -1,15 +1,17 @@
 """Default person-model outputs pinned: a default cohort's trials, probes and comfort stay
-bit-identical. Captured in a clean process with the person at the default seat (0.94 m). The
-expected comfort does not depend on where the person sits (it matched the values captured at
-the former 1.03 m seat to 9e-16); the trials and the probes' arm means do, through the robot's
-energy and the mug's path."""
+bit-identical. Captured in a clean process with one BLAS thread (as a campaign worker runs)
+with the person at the default seat (0.94 m). The expected comfort does not depend on where
+the person sits (it matched the values captured at the former 1.03 m seat to 9e-16); the
+trials and the probes' arm means do, through the robot's energy and the mug's path."""
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
+from cohand.campaign.engine import BLAS_THREAD_VARS
 from experiment.actions import ActionSpace
 from experiment.sim.cohort import draw_cohort
 from experiment.sim.comfort import expected_comfort
@@ -33,8 +35,8 @@ TRIALS = [
         0.9698462486082003,
         0.38399520892163735,
         0.06105270618794179,
-        0.16504275536137003,
-        0.3546636667450166,
+        0.16504275536136995,
+        0.3546636667450165,
     ),
     (
         0,
@@ -53,7 +55,7 @@ TRIALS = [
         1.133547903540024,
         0.4131322170703772,
         0.091352538032617,
-        0.29166885159002914,
+        0.2916688515900291,
         0.19424696931208968,
     ),
     (
@@ -84,18 +86,18 @@ PERSONS = [
         0,
         2,
         (
-            0.4270082917583349,
+            0.4270082917583348,
             0.4462544215976507,
             0.4962639215544046,
             0.488476612441296,
-            0.3965968573353654,
+            0.39659685733536537,
             0.40537087504680225,
             0.45087812334640887,
             0.4389277520785103,
             0.16337787881456423,
             0.20223078996117339,
-            0.1134640201502049,
-            0.141600254809388,
+            0.11346402015020483,
+            0.1416002548093881,
         ),
         0.5235987755982988,
         0.45,
@@ -109,13 +111,13 @@ PERSONS = [
             0.35694752480472514,
             0.3920444368234218,
             0.29160998511046005,
-            0.3101933481259979,
-            0.4426357223680393,
+            0.31019334812599786,
+            0.4426357223680392,
             0.4858569544225497,
             0.39600220259500213,
             0.43478119471016663,
             0.3776383913232785,
-            0.42227633090610545,
+            0.42227633090610556,
             0.35811131834584475,
             0.39862674868593206,
         ),
@@ -217,11 +219,19 @@ print(json.dumps({"trials": trials, "persons": persons}))
 
 
 def test_a_default_cohorts_trials_and_probes_are_unchanged() -> None:
-    # Run in a fresh process: in a process that has already run other tests (a server test,
-    # for one) some results differ in their last bit, and the pinned values are those of a
-    # clean process, as a campaign worker is.
+    # Run in a fresh process with one BLAS thread, as a campaign worker is
+    # (`cohand.campaign.engine.single_thread_blas`): in a process that has already run other
+    # tests some results differ in their last bit, and so do they with another BLAS thread
+    # count; an earlier campaign test in this process may have set the variables already, so
+    # they are set here whatever this process inherited.
+    env = {**os.environ, **{var: "1" for var in BLAS_THREAD_VARS}}
     out = subprocess.run(
-        [sys.executable, "-c", _RUN], capture_output=True, text=True, check=True, timeout=600
+        [sys.executable, "-c", _RUN],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+        env=env,
     )
     got = json.loads(out.stdout)
     trials = [tuple(r) for r in got["trials"]]

@@ -1,14 +1,15 @@
-"""Worker processes that read posted raw-signal trial bodies and encode them for storage.
+"""Worker processes that read, encode and score posted raw-signal trial bodies.
 
-A trial POST of 10 s of 60 Hz signals costs the serving process about 12 ms of CPU, half of it
-or more in two steps that need nothing but the body: reading it into checked arrays (the fast
-paths of `server.schemas.signals_json` and `server.schemas.signals_msgpack`) and encoding them
-for storage (`server.db.codec`, the request path's settings). Python runs one thread at a time
-per process, so with several labs posting at once every request would queue behind the others
-on one core, however many the machine has. `BodyWorkers` runs those two steps in worker
+A trial POST of 10 s of 60 Hz signals costs the serving process about 12 ms of CPU, more than
+half of it in steps that need nothing but the body and the session's scoring settings: reading
+it into checked arrays (the fast paths of `server.schemas.signals_json` and
+`server.schemas.signals_msgpack`), encoding them for storage (`server.db.codec`, the request
+path's settings) and scoring them (`experiment.metrics.score_trial`). Python runs one thread
+at a time per process, so with several labs posting at once every request would queue behind
+the others on one core, however many the machine has. `BodyWorkers` runs those steps in worker
 processes (`Settings.body_workers`) while the serving process records other trials; the
-recording transaction itself (lock, score, store, commit) stays in the serving process, which
-owns the sessions' engines.
+recording transaction itself (lock, policy update, store, commit) stays in the serving
+process, which owns the sessions' engines.
 
 `prepare(raw, msgpack, scoring)` is what a worker runs: the fast path and, when it accepts the
 body, the stored encoding, the body's SHA-256 and, given the session's scoring configuration
@@ -116,9 +117,9 @@ def wanted(raw: bytes) -> bool:
 
 def _serve(conn: Connection) -> None:
     """A worker's loop: a request is two messages, the pickled (msgpack, the scoring
-    configuration's `to_dict()` or None) and the body;
-    the answer is the pickled `prepare` result (None also when it failed: the serving process
-    then meets the failure itself). Ends when the serving process closes its end."""
+    configuration's `to_dict()` or None) and the body; the answer is the pickled `prepare`
+    result (None also when it failed: the serving process then meets the failure itself).
+    Ends when the serving process closes its end."""
     single_threaded_blas()  # as in the serving process (the same sums, no spinning threads)
     # Ctrl-C in a terminal reaches the whole process group: the serving process stops its
     # workers itself (by closing their pipes) once its requests are done.

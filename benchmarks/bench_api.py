@@ -258,9 +258,9 @@ def bench_concurrent(
     counted over the whole run (session set-up included) per trial posted."""
     results: list[list[float]] = []
     client_cpu = 0.0
-    cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
     if clients == "threads":
         results = [[] for _ in range(n_clients)]
+        cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
         own0 = time.process_time()
 
         def run(k: int) -> None:

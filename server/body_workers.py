@@ -27,10 +27,9 @@ its arrays through a pipe costs about 1–2 ms, which concurrency repays and a l
 not). It takes an idle worker, if there is one, and waits for its answer on a pipe (the thread
 releases the interpreter while it waits); with every worker busy it gives None at once, so the
 serving process reads that body itself and the load spreads over the worker and the serving
-process. Only bodies of at least `MIN_BYTES`
-go to a worker (a three-scores body is read faster than it is sent), and none that spells
-``t_end``: a live session's robot series (`LiveTrialBody`), which only the serving process can
-read against its streams.
+process. Only bodies of at least `MIN_BYTES` go to a worker (a three-scores body is read faster
+than it is sent), and none that spells ``t_end``: a live session's robot series
+(`LiveTrialBody`), which only the serving process can read against its streams.
 
 Workers are started with ``spawn`` (a fresh interpreter: the server's threads, locks and
 database connections are not copied into it) when the app starts, and stopped when it stops.
@@ -246,12 +245,12 @@ class BodyWorkers:
         new one is started in the background)."""
         if self._active < self.share_from or not wanted(raw):
             return None
-        # the configuration travels as its plain form (ScoringConfig holds a read-only mapping)
-        header = (msgpack, None if scoring is None else scoring.to_dict())
         try:
             worker = self._idle.get_nowait()
         except queue.Empty:
             return None
+        # the configuration travels as its plain form (ScoringConfig holds a read-only mapping)
+        header = (msgpack, None if scoring is None else scoring.to_dict())
         try:
             worker.conn.send_bytes(pickle.dumps(header, pickle.HIGHEST_PROTOCOL))
             worker.conn.send_bytes(raw)

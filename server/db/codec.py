@@ -146,11 +146,8 @@ def _encode_field(
     y = np.where(use[None, :], m, x).T.copy()  # (D, T): a row per column
     order = np.where(use, orders_f, orders)
     for k in range(1, int(order.max(initial=0)) + 1):
-        rows = np.flatnonzero(order >= k)
-        if rows.size == width:
-            y[:, k:] = y[:, k:] - y[:, k - 1 : -1]
-        else:  # the right side is a copy (fancy indexing): each row as if done alone
-            y[rows, k:] = y[rows, k:] - y[rows, k - 1 : -1]
+        rows = np.flatnonzero(order >= k)  # the right side is a copy: rows as if done alone
+        y[rows, k:] = y[rows, k:] - y[rows, k - 1 : -1]
     none = np.empty(0, dtype=np.int64)
     idx = [np.flatnonzero(~exact[:, c]) if use[c] else none for c in range(width)]
     return (

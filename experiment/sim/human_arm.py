@@ -148,9 +148,12 @@ def inverse(
     if r.shape[-2:] != (3, 3):
         raise ValueError(f"hand_rot: expected trailing shape (3, 3), got {r.shape}")
     lead = np.broadcast_shapes(p.shape[:-1], r.shape[:-2], sw.shape)
-    p = np.broadcast_to(p, lead + (3,))
-    r = np.broadcast_to(r, lead + (3, 3))
-    sw = np.broadcast_to(sw, lead)
+    # Everything up to the swivel depends on the target alone: computed at the targets' own
+    # shape (broadcast only against each other), then broadcast against the swivels. Each
+    # element is the same arithmetic on the same numbers either way.
+    target = np.broadcast_shapes(p.shape[:-1], r.shape[:-2])
+    p = np.broadcast_to(p, target + (3,))
+    r = np.broadcast_to(r, target + (3, 3))
 
     lu, lf = body.upper_arm, body.forearm
     s = body.shoulder("right")
@@ -191,8 +194,8 @@ def inverse(
     q5 = np.arctan2(m[..., 0, 1], m[..., 1, 1])
     q6 = np.arcsin(np.clip(m[..., 2, 1], -1.0, 1.0))
     q7 = np.arctan2(-m[..., 2, 0], m[..., 2, 2])
-    q = np.stack([q1, q2, q3, q4, q5, q6, q7], axis=-1)
-    return q, shortfall
+    q = np.stack([np.broadcast_to(x, lead) for x in (q1, q2, q3, q4, q5, q6, q7)], axis=-1)
+    return q, np.array(np.broadcast_to(shortfall, lead))
 
 
 def swivel_of(body: PersonBody, q: ArrayLike) -> Array:

@@ -57,16 +57,18 @@ def test_two_robots_sharing_a_store_give_the_traces_of_a_robot_that_reuses_nothi
     first, second = _shared_robot(tmp_path), _shared_robot(tmp_path)
     for n in (0, 400):
         assert _same(first.run(arm, arm.duration + n * first.timestep), fresh[n])
-    assert first.shared is not None and first.shared.saved == 3  # and the approach
+    # The approach and the run released on arrival are shared; a held trial's trace is not.
+    assert first.shared is not None and first.shared.saved == 2
+    assert len(list(tmp_path.iterdir())) == 2
     steps = second.steps_simulated
-    for n in (400, 0, 137):  # two of them from the first robot's files, one simulated
+    for n in (400, 0, 137):  # the approach and the hold=0 run from the first robot's files
         assert _same(second.run(arm, arm.duration + n * second.timestep), fresh[n])
     assert second.shared is not None
-    assert second.shared.loaded == 3  # two traces and the approach for the third
-    assert second.shared.saved == 1
-    # Only the hold (grown by at least HOLD_CHUNK) and the return of the third were simulated.
-    hold = max(137, round(HOLD_CHUNK / second.timestep))
-    assert second.steps_simulated - steps == hold + round(arm.duration / second.timestep) + 1
+    assert second.shared.loaded == 2
+    assert second.shared.saved == 0
+    # Simulated: the hold (grown once, to 400 steps, which 137 reuses) and two returns.
+    hold = max(400, round(HOLD_CHUNK / second.timestep))
+    assert second.steps_simulated - steps == hold + 2 * (round(arm.duration / second.timestep) + 1)
     loaded = second.run(arm, arm.duration)
     assert not loaded.q.flags.writeable and not loaded.mug_quat.flags.writeable
 
@@ -92,29 +94,29 @@ def test_a_corrupt_foreign_or_misshapen_file_is_not_used(
     robot = _shared_robot(tmp_path)
     store = robot.shared
     assert store is not None
-    shape = {"sensors": (fresh[137].t.shape[0], robot.model_held.nsensordata)}
+    shape = {"sensors": (fresh[0].t.shape[0], robot.model_held.nsensordata)}
     good = np.zeros(shape["sensors"])
     key = (arm.beta, arm.distance, arm.duration)
-    path = store.path(key, "hold=137")
+    path = store.path(key, "hold=0")
 
     path.write_bytes(b"not a trace at all")  # corrupt
-    assert store.load(key, "hold=137", shape) is None
+    assert store.load(key, "hold=0", shape) is None
     foreign = TraceStore(tmp_path, "another physics")
-    foreign.save(key, "hold=137", {"sensors": good})
-    foreign.path(key, "hold=137").replace(path)  # foreign key
-    assert store.load(key, "hold=137", shape) is None
-    store.save(key, "hold=137", {"sensors": good[:-1]})  # one row short
-    assert store.load(key, "hold=137", shape) is None
-    store.save(key, "hold=137", {"sensors": good, "extra": good})  # another layout
-    assert store.load(key, "hold=137", shape) is None
-    store.save(key, "hold=137", {"sensors": good.astype(np.float32)})  # another type
-    assert store.load(key, "hold=137", shape) is None
+    foreign.save(key, "hold=0", {"sensors": good})
+    foreign.path(key, "hold=0").replace(path)  # foreign key
+    assert store.load(key, "hold=0", shape) is None
+    store.save(key, "hold=0", {"sensors": good[:-1]})  # one row short
+    assert store.load(key, "hold=0", shape) is None
+    store.save(key, "hold=0", {"sensors": good, "extra": good})  # another layout
+    assert store.load(key, "hold=0", shape) is None
+    store.save(key, "hold=0", {"sensors": good.astype(np.float32)})  # another type
+    assert store.load(key, "hold=0", shape) is None
     assert store.loaded == 0
 
-    assert _same(robot.run(arm, arm.duration + 137 * robot.timestep), fresh[137])
+    assert _same(robot.run(arm, arm.duration), fresh[0])
     assert store.loaded == 0  # simulated, and the bad file written over
-    again = store.load(key, "hold=137", shape)
-    assert again is not None and np.array_equal(again["sensors"][:, :7], fresh[137].q)
+    again = store.load(key, "hold=0", shape)
+    assert again is not None and np.array_equal(again["sensors"][:, :7], fresh[0].q)
 
 
 def test_a_store_needs_an_existing_directory_and_a_namespace(tmp_path: Path) -> None:

@@ -311,7 +311,11 @@ class SimRobotBackend:
         n_app = round(dt_app / TIMESTEP)  # the approach's steps, as `_approach_segment`'s
         # The approach, the hold, and the return's n_app + 1 steps (`_return_commands`).
         shape = (n_app + n_hold + n_app + 1, self.model_held.nsensordata)
-        shared = self.shared if self.reuse else None
+        # Only the runs released on arrival (the arm energies, which processes divide) are
+        # shared: a held trial's trace is rarely asked for by another process (18 of 190 in
+        # a 12-person study on two workers) and writing every one cost 2.5 times the CPU that
+        # reading those few saved; each process keeps its own in memory (`RETURN_CACHE_SIZE`).
+        shared = self.shared if self.reuse and n_hold == 0 else None
         part = f"hold={n_hold}"
         stored = None if shared is None else shared.load(key[0], part, {"sensors": shape})
         if stored is not None:

@@ -2,6 +2,9 @@
 
 Each module in `COMMAND_MODULES` exposes ``register(subparsers)``, which adds its sub-commands and
 sets ``func`` on each parser to a callable ``func(args) -> int`` returning the exit code.
+`COMMANDS` names the module of each command, so a run of one command imports only its module
+(each pulls in a different stack: the server's settings and database, or the simulation); help
+and unknown commands load them all.
 """
 
 from __future__ import annotations
@@ -21,6 +24,15 @@ COMMAND_MODULES: tuple[str, ...] = (
     "cohand.commands.campaign",
 )
 
+COMMANDS: dict[str, str] = {
+    "serve": "server.commands",
+    "user": "server.commands",
+    "rescore": "server.rescore_command",
+    "simulate": "cohand.commands.simulate",
+    "campaign": "cohand.commands.campaign",
+}
+"""The module that registers each top-level command (a test checks it against the modules)."""
+
 
 class _Parser(argparse.ArgumentParser):
     """Bad arguments end with one line on stderr and exit code 2 (no usage dump)."""
@@ -29,21 +41,24 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or of `command` alone if it is one of `COMMANDS`."""
     parser = _Parser(
         prog="cohand",
         description="Lab console for adaptive robot-to-human handovers (coefficiency study).",
     )
     parser.add_argument("--version", action="version", version=f"cohand {__version__}")
     subparsers = parser.add_subparsers(title="commands", metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    modules = (COMMANDS[command],) if command in COMMANDS else COMMAND_MODULES
+    for name in modules:
         importlib.import_module(name).register(subparsers)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(words[0] if words else None)
+    args = parser.parse_args(words)
     func = getattr(args, "func", None)
     if func is None:
         parser.print_help()

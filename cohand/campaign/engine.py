@@ -128,6 +128,24 @@ def single_thread_blas_here() -> Iterator[None]:
         yield
 
 
+def start_forkserver() -> bool:
+    """Start, now, the ``forkserver`` process that a LocalCluster's workers are forked from,
+    importing `FORKSERVER_PRELOAD` (with one BLAS thread, as `single_thread_blas`), so that its
+    imports run on another core while this process imports ``distributed`` and starts the
+    scheduler; otherwise the first worker would ask for it only then, and wait for its imports.
+    False (and nothing started) where the platform has no forkserver. See
+    https://docs.python.org/3/library/multiprocessing.html#multiprocessing.set_forkserver_preload.
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver
+
+    single_thread_blas()
+    multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    forkserver.ensure_running()
+    return True
+
+
 def local_cluster(workers: int) -> Any:
     """A LocalCluster of `workers` single-threaded worker processes with one BLAS thread each
     and `LOCAL_WORKER_CONFIG`."""
@@ -157,6 +175,8 @@ def local_cluster(workers: int) -> Any:
 @contextmanager
 def connect(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     """A Dask client on `scheduler`, or on a LocalCluster of `workers` processes."""
+    if scheduler is None:
+        start_forkserver()  # its imports overlap this process's own
     from distributed import Client
 
     if scheduler is not None:
@@ -340,6 +360,7 @@ class BackgroundCluster:
     live in this process, and their shutdown competes with the caller for the interpreter.)"""
 
     def __init__(self, workers: int) -> None:
+        start_forkserver()  # its imports overlap this process's set-up
         self._workers = workers
         self._client: Any = None
         self._cluster: Any = None

@@ -55,6 +55,7 @@ from server.db.base import utcnow  # noqa: E402
 from server.db.codec import (  # noqa: E402
     REQUEST_LEVEL,
     REQUEST_PROBE,
+    REQUEST_PROBE_SHARE,
     compress_json,
     decode_signals,
     encode_signals,
@@ -261,6 +262,7 @@ def bench_concurrent(
     if clients == "threads":
         results = [[] for _ in range(n_clients)]
         cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
+        main0 = _own_cpu_seconds(server_pid) if server_pid is not None else 0.0
         own0 = time.process_time()
 
         def run(k: int) -> None:
@@ -291,6 +293,7 @@ def bench_concurrent(
             proc.start()
         time.sleep(3.0)  # let every client import and connect before they start together
         cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
+        main0 = _own_cpu_seconds(server_pid) if server_pid is not None else 0.0
         go.set()
         for _ in procs:
             latencies, cpu = out.get(timeout=600)
@@ -303,8 +306,12 @@ def bench_concurrent(
     if server_pid is not None:
         n_posts = n_clients * (posts + 10)
         per_post = (cpu_seconds(server_pid) - cpu0) / n_posts * 1e3
+        main = (_own_cpu_seconds(server_pid) - main0) / n_posts * 1e3
         client = client_cpu / n_posts * 1e3
-        cpu = f"; server CPU {per_post:.1f} ms, the clients' {client:.1f} ms per request"
+        cpu = (
+            f"; server CPU {per_post:.1f} ms ({main:.1f} ms of it in its main process), the "
+            f"clients' {client:.1f} ms per request"
+        )
     print(
         f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz, client "
         f"{clients}), n={a.size}: "
@@ -369,7 +376,10 @@ def bench_synthetic_storage(n_trials: int) -> None:
     layout1 = sum(len(codec_v1.encode_v1(s)) for s in trials)
     for label, settings in (
         ("runner", {}),
-        ("request path", {"level": REQUEST_LEVEL, "probe": REQUEST_PROBE}),
+        (
+            "request path",
+            {"level": REQUEST_LEVEL, "probe": REQUEST_PROBE, "probe_share": REQUEST_PROBE_SHARE},
+        ),
     ):
         binary = 0
         enc = dec = 0.0

@@ -59,7 +59,7 @@ from multiprocessing.process import BaseProcess
 from experiment.metrics import ScoringConfig, TrialMetrics, score_trial
 from experiment.signals import TrialSignals
 from server.blas import single_threaded_blas
-from server.db.codec import REQUEST_LEVEL, REQUEST_PROBE, encode_signals
+from server.db.codec import encode_request_signals
 from server.schemas.signals_json import fast_signals
 from server.schemas.signals_msgpack import fast_signals_msgpack
 
@@ -80,7 +80,7 @@ class PreparedBody:
 
     Attributes:
         signals: the checked signals (as the fast path gives them).
-        blob: their stored form (`encode_signals` with the request path's settings).
+        blob: their stored form (`encode_request_signals`).
         sha256: hex SHA-256 of the posted bytes (recognises a re-post).
         metrics: `score_trial(signals, scoring)` for the `scoring` given to `prepare`; None
             without one, or when the signals do not suit it (the recording then scores them
@@ -99,7 +99,7 @@ def prepare(raw: bytes, msgpack: bool, scoring: ScoringConfig | None = None) -> 
     signals = fast_signals_msgpack(raw) if msgpack else fast_signals(raw)
     if signals is None:
         return None
-    blob = encode_signals(signals, REQUEST_LEVEL, REQUEST_PROBE)
+    blob = encode_request_signals(signals)
     metrics = None
     if scoring is not None:
         try:

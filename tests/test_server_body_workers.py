@@ -18,7 +18,7 @@ from fastapi import HTTPException
 from pydantic import ValidationError
 
 from server.body_workers import MIN_BYTES, BodyWorkers, prepare, wanted
-from server.db.codec import REQUEST_LEVEL, REQUEST_PROBE, encode_signals
+from server.db.codec import encode_request_signals
 from server.routes.external import parse_trial_body
 from server.settings import Settings, default_body_workers
 from tests.test_server_external import hand_signals
@@ -62,7 +62,7 @@ def test_prepare_gives_what_the_serving_process_would(form: str) -> None:
     here = parse_trial_body(raw, "application/msgpack" if form == "msgpack" else "application/json")
     assert here.signals is not None
     assert got.sha256 == here.sha256 == hashlib.sha256(raw).hexdigest()
-    assert got.blob == encode_signals(here.signals, REQUEST_LEVEL, REQUEST_PROBE)
+    assert got.blob == encode_request_signals(here.signals)
     for key, value in here.signals.to_dict().items():
         assert got.signals.to_dict()[key] == value, key
 
@@ -164,7 +164,7 @@ def test_a_trial_read_by_a_worker_is_stored_and_scored_as_in_process(worker_clie
         assert answers[1]["metrics"]["tau"] == pytest.approx(0.2)
         # stored exactly as the serving process itself encodes the same body
         here = [parse_trial_body(raw, headers["content-type"]).signals for raw in raws]
-        want = [encode_signals(x, REQUEST_LEVEL, REQUEST_PROBE) for x in here if x is not None]
+        want = [encode_request_signals(x) for x in here if x is not None]
         assert stored_blobs(c, s) == want
         # a re-post of the same bytes is the same trial
         again = c.post(f"/api/sessions/{s}/trials/2", content=raws[1], headers=headers)

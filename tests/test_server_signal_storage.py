@@ -269,3 +269,38 @@ def test_difference_orders_are_chosen_by_significant_bits() -> None:
     assert got.tolist() == want.tolist()
     assert got_cost.tobytes() == want_cost.tobytes()
     assert {0, 1, 2, 3} <= set(got.tolist())  # the columns exercise several orders
+
+
+def test_the_request_path_chooses_orders_on_a_quarter_of_each_fields_rows(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Per group of fields of one length: min(REQUEST_PROBE, max(MIN_PROBE, ⌈n / 4⌉)) rows
+    choose the orders (600 rows -> 256, 1,100 -> 275, 10,000 -> 2,048); the default (the
+    runner's) probes min(ORDER_PROBE, n) as before; both read back bit for bit."""
+    from server.db import codec
+
+    probed: list[tuple[int, int]] = []
+    real = codec._encode_field
+
+    def spy(a: Any, probe: int) -> Any:
+        probed.append((a.shape[0], probe))
+        return real(a, probe)
+
+    monkeypatch.setattr(codec, "_encode_field", spy)
+    for m, want in ((1100, 275), (10000, 2048)):
+        sig = _smooth_signals(n=600, m=m)
+        probed.clear()
+        blob = codec.encode_request_signals(sig)
+        assert sorted(probed) == sorted([(600, 256), (m, want)])
+        _same_bits(sig, decode_signals(blob))
+        probed.clear()
+        runner = encode_signals(sig)
+        assert sorted(probed) == sorted([(600, 600), (m, m)])  # every row, as before
+        _same_bits(sig, decode_signals(runner))
+    short = _smooth_signals(n=100, m=200)
+    probed.clear()
+    codec.encode_request_signals(short)
+    assert sorted(probed) == [(100, 256), (200, 256)]  # all of a short field's rows
+    for bad in (0.0, -0.5, 1.5, math.nan):
+        with pytest.raises(ValueError, match="probe_share"):
+            encode_signals(short, probe_share=bad)

@@ -48,13 +48,7 @@ from experiment.signals import TrialSignals
 from server import session_store
 from server.body_workers import PreparedBody
 from server.db import models
-from server.db.codec import (
-    REQUEST_LEVEL,
-    REQUEST_PROBE,
-    decode_signals,
-    decode_signals_dict,
-    encode_signals,
-)
+from server.db.codec import decode_signals, decode_signals_dict, encode_request_signals
 from server.deps import AppContext, Ctx, CurrentUser, Principal, ReadDB
 from server.errors import conflict, error_responses, invalid, invalid_from, invalid_many, not_found
 from server.live.service import LiveService, LiveUnavailableError
@@ -450,7 +444,7 @@ def _submission(parsed: ParsedTrial, live: LiveAssembly | None) -> TrialSubmissi
     # Encoded before the session is locked, so the write transaction stays short.
     blob = parsed.blob
     if blob is None:
-        blob = encode_signals(parsed.signals, REQUEST_LEVEL, REQUEST_PROBE)
+        blob = encode_request_signals(parsed.signals)
     return TrialSubmission(
         source="signals",
         signals=parsed.signals,

@@ -57,18 +57,21 @@ def test_two_robots_sharing_a_store_give_the_traces_of_a_robot_that_reuses_nothi
     first, second = _shared_robot(tmp_path), _shared_robot(tmp_path)
     for n in (0, 400):
         assert _same(first.run(arm, arm.duration + n * first.timestep), fresh[n])
-    # The approach and the run released on arrival are shared; a held trial's trace is not.
-    assert first.shared is not None and first.shared.saved == 2
-    assert len(list(tmp_path.iterdir())) == 2
+    # The approach, the run released on arrival, and the held trial's return rows.
+    assert first.shared is not None and first.shared.saved == 3
+    n_ret = round(arm.duration / first.timestep) + 1
+    held = np.load(first.shared.path((arm.beta, arm.distance, arm.duration), "hold=400"))
+    assert held["return"].shape == (n_ret, first.model_held.nsensordata)
     steps = second.steps_simulated
-    for n in (400, 0, 137):  # the approach and the hold=0 run from the first robot's files
+    for n in (400, 0, 137):  # the first two from the first robot's files, one simulated
         assert _same(second.run(arm, arm.duration + n * second.timestep), fresh[n])
     assert second.shared is not None
-    assert second.shared.loaded == 2
-    assert second.shared.saved == 0
-    # Simulated: the hold (grown once, to 400 steps, which 137 reuses) and two returns.
+    assert second.shared.loaded == 3  # the approach, two runs
+    assert second.shared.saved == 1
+    # Simulated: the hold under the stored return (grown once, to 400 steps, which 137
+    # reuses) and the third one's return.
     hold = max(400, round(HOLD_CHUNK / second.timestep))
-    assert second.steps_simulated - steps == hold + 2 * (round(arm.duration / second.timestep) + 1)
+    assert second.steps_simulated - steps == hold + n_ret
     loaded = second.run(arm, arm.duration)
     assert not loaded.q.flags.writeable and not loaded.mug_quat.flags.writeable
 

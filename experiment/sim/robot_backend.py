@@ -309,21 +309,30 @@ class SimRobotBackend:
             self._traces[key] = self._traces.pop(key)  # now the most recent
             return cached
         n_app = round(dt_app / TIMESTEP)  # the approach's steps, as `_approach_segment`'s
-        # The approach, the hold, and the return's n_app + 1 steps (`_return_commands`).
-        shape = (n_app + n_hold + n_app + 1, self.model_held.nsensordata)
-        # Only the runs released on arrival (the arm energies, which processes divide) are
-        # shared: a held trial's trace is rarely asked for by another process (18 of 190 in
-        # a 12-person study on two workers) and writing every one cost 2.5 times the CPU that
-        # reading those few saved; each process keeps its own in memory (`RETURN_CACHE_SIZE`).
-        shared = self.shared if self.reuse and n_hold == 0 else None
+        n_ret = n_app + 1  # the return's steps (`_return_commands`)
+        n_sensors = self.model_held.nsensordata
+        shared = self.shared if self.reuse else None
         part = f"hold={n_hold}"
-        stored = None if shared is None else shared.load(key[0], part, {"sensors": shape})
-        if stored is not None:
-            sensors = stored["sensors"]
+        if n_hold == 0:
+            # Released on arrival (the arm energies, which processes divide): the whole run.
+            shapes = {"sensors": (n_app + n_ret, n_sensors)}
+            stored = None if shared is None else shared.load(key[0], part, shapes)
+            if stored is not None:
+                sensors = stored["sensors"]
+            else:
+                sensors = self._simulate(plan, self._approach_segment(plan), 0)
+                if shared is not None:
+                    shared.save(key[0], part, {"sensors": sensors})
         else:
-            sensors = self._simulate(plan, self._approach_segment(plan), n_hold)
-            if shared is not None:
-                shared.save(key[0], part, {"sensors": sensors})
+            # A held trial: only its return is stored (under half the rows; writing is most of
+            # what sharing costs). The approach is shared on its own and the hold is this
+            # process's, grown as it needs it (bit-identical however grown).
+            shapes = {"return": (n_ret, n_sensors)}
+            stored = None if shared is None else shared.load(key[0], part, shapes)
+            returned = None if stored is None else stored["return"]
+            sensors = self._simulate(plan, self._approach_segment(plan), n_hold, returned)
+            if shared is not None and stored is None:
+                shared.save(key[0], part, {"return": sensors[n_app + n_hold :]})
         trace = self._trace(plan, sensors, n_app, n_hold)
         if self.reuse:
             if len(self._traces) >= RETURN_CACHE_SIZE:
@@ -331,9 +340,12 @@ class SimRobotBackend:
             self._traces[key] = trace
         return trace
 
-    def _simulate(self, plan: ActionPlan, approach: _Segment, n_hold: int) -> Array:
+    def _simulate(
+        self, plan: ActionPlan, approach: _Segment, n_hold: int, returned: Array | None = None
+    ) -> Array:
         """The sensor rows of `plan` released after a hold of `n_hold` steps at C: the
-        approach, the hold and the return, simulated or reused."""
+        approach, the hold and the return, simulated or reused (the return's rows
+        `returned`, when another process stored them)."""
         n_ret = round(float(plan.action.duration) / TIMESTEP)
         parts = [approach.sensors]
         state = approach.final_state
@@ -341,7 +353,9 @@ class SimRobotBackend:
             hold_sensors, hold_states = self._hold_segment(plan, n_hold)
             parts.append(hold_sensors[:n_hold])
             state = hold_states[n_hold - 1]
-        parts.append(self._return_segment(plan, n_hold, state, n_ret))
+        if returned is None:
+            returned = self._return_segment(plan, n_hold, state, n_ret)
+        parts.append(returned)
         return np.concatenate(parts, axis=0)
 
     def _trace(self, plan: ActionPlan, sensors: Array, n_app: int, n_hold: int) -> RobotTrace:

@@ -4,13 +4,12 @@
 process; the worker processes of one campaign on one machine would otherwise each simulate the
 same traces again. A `TraceStore` is a directory they all see: a process that has simulated a
 part of an arm's motion writes its float64 arrays there, and another process reads them instead
-of simulating them: a whole trial's sensor rows (part ``"hold=N"``: MuJoCo ``sensordata`` before
-each 1 ms physics step, joint positions rad, velocities rad/s, commanded torques N·m, the mug's
-position m and orientation in the world frame) or an approach's rows and final physics state
-(part ``"approach"``). The robot shares its approaches and its runs released on arrival
-(``"hold=0"``, the arm energies); `SimRobotBackend.run` says why not every held trial. The
-arrays are stored bit for bit, so what is read back equals (``np.array_equal``) what was
-simulated.
+of simulating them: a trial's sensor rows (part ``"hold=N"``: MuJoCo ``sensordata`` before each
+1 ms physics step, joint positions rad, velocities rad/s, commanded torques N·m, the mug's
+position m and orientation in the world frame; the whole run released on arrival, N = 0, else
+the return after the hold of N steps) or an approach's rows and final physics state (part
+``"approach"``). The arrays are stored bit for bit, so what is read back equals
+(``np.array_equal``) what was simulated.
 
 A file is named and keyed by the store's *namespace* (a hash of everything that decides the
 physics: robot models, gains, mug mass, windows, settle time, MuJoCo and code versions; see

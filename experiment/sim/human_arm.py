@@ -20,13 +20,13 @@ Why analytic and not mink: the arm is a 7-DoF chain whose three distal axes (for
 wrist flexion, wrist deviation) meet at the wrist centre, so a hand pose fixes the wrist centre,
 the elbow angle follows from the triangle shoulder–elbow–wrist and the single redundant DoF is the
 elbow's swivel about the shoulder–wrist line. Solving it in closed form is exact (the model's
-FK reproduces the target to rounding), deterministic, vectorised (≈ 3,700 candidate postures in
-≈ 3 ms here; a person's postures for the 12 default arms take ≈ 70 ms, once, cached) and makes
-the redundancy an explicit, documented human choice: among the swivel angles of a natural band
-and the hand rotations the grip allows, the person takes the posture whose worst elbow/wrist DoF
-is furthest from its limits (the comfort of Eq. 6), less small costs for holding the elbow out
-and for turning away from the plain grip; a posture with every joint inside the person's ranges
-comes before any other.
+FK reproduces the target to rounding), deterministic, vectorised (a grip search of 2,040 hand
+rotations × 22 swivels takes 20–40 ms here; a person's postures for one handover geometry are
+computed once and cached) and makes the redundancy an explicit, documented human choice: among
+the swivel angles of a natural band and the hand rotations the grip allows, the person takes the
+posture whose worst elbow/wrist DoF is furthest from its limits (the comfort of Eq. 6), less small
+costs for holding the elbow out and for turning away from the plain grip; a posture with every
+joint inside the person's ranges comes before any other.
 """
 
 from __future__ import annotations

@@ -53,11 +53,9 @@ from sqlalchemy import select  # noqa: E402
 from server.db import codec_v1, migrate, models  # noqa: E402
 from server.db.base import utcnow  # noqa: E402
 from server.db.codec import (  # noqa: E402
-    REQUEST_LEVEL,
-    REQUEST_PROBE,
-    REQUEST_PROBE_SHARE,
     compress_json,
     decode_signals,
+    encode_request_signals,
     encode_signals,
     stored_json,
     to_json_bytes,
@@ -223,6 +221,14 @@ def bench_post(
     return completed
 
 
+def _server_cpu(server_pid: int | None) -> tuple[float, float]:
+    """CPU seconds so far of the server with its body workers, and of its main process alone
+    (0, 0 without a server)."""
+    if server_pid is None:
+        return 0.0, 0.0
+    return cpu_seconds(server_pid), _own_cpu_seconds(server_pid)
+
+
 def _client_process(
     base_url: str,
     cookies: dict[str, str],
@@ -261,8 +267,7 @@ def bench_concurrent(
     client_cpu = 0.0
     if clients == "threads":
         results = [[] for _ in range(n_clients)]
-        cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
-        main0 = _own_cpu_seconds(server_pid) if server_pid is not None else 0.0
+        cpu0, main0 = _server_cpu(server_pid)
         own0 = time.process_time()
 
         def run(k: int) -> None:
@@ -292,8 +297,7 @@ def bench_concurrent(
         for proc in procs:
             proc.start()
         time.sleep(3.0)  # let every client import and connect before they start together
-        cpu0 = cpu_seconds(server_pid) if server_pid is not None else 0.0
-        main0 = _own_cpu_seconds(server_pid) if server_pid is not None else 0.0
+        cpu0, main0 = _server_cpu(server_pid)
         go.set()
         for _ in procs:
             latencies, cpu = out.get(timeout=600)
@@ -305,8 +309,9 @@ def bench_concurrent(
     cpu = ""
     if server_pid is not None:
         n_posts = n_clients * (posts + 10)
-        per_post = (cpu_seconds(server_pid) - cpu0) / n_posts * 1e3
-        main = (_own_cpu_seconds(server_pid) - main0) / n_posts * 1e3
+        cpu1, main1 = _server_cpu(server_pid)
+        per_post = (cpu1 - cpu0) / n_posts * 1e3
+        main = (main1 - main0) / n_posts * 1e3
         client = client_cpu / n_posts * 1e3
         cpu = (
             f"; server CPU {per_post:.1f} ms ({main:.1f} ms of it in its main process), the "
@@ -374,18 +379,12 @@ def bench_synthetic_storage(n_trials: int) -> None:
     ]
     legacy = sum(len(compress_json(to_json_bytes(s.to_dict()))) for s in trials)
     layout1 = sum(len(codec_v1.encode_v1(s)) for s in trials)
-    for label, settings in (
-        ("runner", {}),
-        (
-            "request path",
-            {"level": REQUEST_LEVEL, "probe": REQUEST_PROBE, "probe_share": REQUEST_PROBE_SHARE},
-        ),
-    ):
+    for label, encode in (("runner", encode_signals), ("request path", encode_request_signals)):
         binary = 0
         enc = dec = 0.0
         for s in trials:
             t0 = time.perf_counter()
-            blob = encode_signals(s, **settings)
+            blob = encode(s)
             t1 = time.perf_counter()
             decode_signals(blob)
             dec += time.perf_counter() - t1

@@ -99,14 +99,13 @@ def prepare(raw: bytes, msgpack: bool, scoring: ScoringConfig | None = None) -> 
     signals = fast_signals_msgpack(raw) if msgpack else fast_signals(raw)
     if signals is None:
         return None
-    blob = encode_request_signals(signals)
     metrics = None
     if scoring is not None:
-        try:
+        with contextlib.suppress(ValueError):  # e.g. joints other than the configuration's
             metrics = score_trial(signals, scoring)
-        except ValueError:  # e.g. joints other than the configuration's
-            metrics = None
-    return PreparedBody(signals, blob, hashlib.sha256(raw).hexdigest(), metrics)
+    return PreparedBody(
+        signals, encode_request_signals(signals), hashlib.sha256(raw).hexdigest(), metrics
+    )
 
 
 def wanted(raw: bytes) -> bool:

@@ -310,29 +310,22 @@ class SimRobotBackend:
             return cached
         n_app = round(dt_app / TIMESTEP)  # the approach's steps, as `_approach_segment`'s
         n_ret = n_app + 1  # the return's steps (`_return_commands`)
-        n_sensors = self.model_held.nsensordata
         shared = self.shared if self.reuse else None
         part = f"hold={n_hold}"
-        if n_hold == 0:
-            # Released on arrival (the arm energies, which processes divide): the whole run.
-            shapes = {"sensors": (n_app + n_ret, n_sensors)}
-            stored = None if shared is None else shared.load(key[0], part, shapes)
-            if stored is not None:
-                sensors = stored["sensors"]
-            else:
-                sensors = self._simulate(plan, self._approach_segment(plan), 0)
-                if shared is not None:
-                    shared.save(key[0], part, {"sensors": sensors})
+        # Stored: a run released on arrival whole (the arm energies, which processes divide);
+        # a held trial only its return (under half the rows: writing is most of what sharing
+        # costs), as the approach is shared on its own and the hold is this process's, grown
+        # as it needs it (bit-identical however grown).
+        name, first = ("sensors", 0) if n_hold == 0 else ("return", n_app + n_hold)
+        shapes = {name: (n_app + n_hold + n_ret - first, self.model_held.nsensordata)}
+        stored = None if shared is None else shared.load(key[0], part, shapes)
+        if stored is not None and n_hold == 0:
+            sensors = stored["sensors"]
         else:
-            # A held trial: only its return is stored (under half the rows; writing is most of
-            # what sharing costs). The approach is shared on its own and the hold is this
-            # process's, grown as it needs it (bit-identical however grown).
-            shapes = {"return": (n_ret, n_sensors)}
-            stored = None if shared is None else shared.load(key[0], part, shapes)
             returned = None if stored is None else stored["return"]
             sensors = self._simulate(plan, self._approach_segment(plan), n_hold, returned)
             if shared is not None and stored is None:
-                shared.save(key[0], part, {"return": sensors[n_app + n_hold :]})
+                shared.save(key[0], part, {name: sensors[first:]})
         trace = self._trace(plan, sensors, n_app, n_hold)
         if self.reuse:
             if len(self._traces) >= RETURN_CACHE_SIZE:

@@ -33,6 +33,7 @@ import argparse
 import math
 import multiprocessing
 import os
+import socket
 import subprocess
 import sys
 import tempfile
@@ -113,6 +114,46 @@ def as_form(body: bytes, form: str) -> bytes:
     return msgspec.msgpack.encode(msgspec.json.decode(body)) if form == "msgpack" else body
 
 
+class RawPoster:
+    """The least a rig's client can do per trial, on one keep-alive HTTP/1.1 connection:
+    write the request (head and body in one call), read the status line, the headers and
+    `Content-Length` bytes of answer. For `bench_concurrent` ``--poster raw``: the clients
+    share the server's 2 cores here, while a lab's rigs post from machines of their own, so
+    the less CPU a client spends, the closer the figure is to what a lab sees."""
+
+    def __init__(self, base_url: str, cookies: dict[str, str]) -> None:
+        host, port = base_url.removeprefix("http://").split(":")
+        self.sock = socket.create_connection((host, int(port)))
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.file = self.sock.makefile("rb")
+        self.head = (
+            f"Host: {host}:{port}\r\nCookie: "
+            + "; ".join(f"{k}={v}" for k, v in cookies.items())
+            + "\r\n"
+        ).encode()
+
+    def post(self, path: str, body: bytes, content_type: str) -> tuple[int, bytes]:
+        self.sock.sendall(
+            b"POST "
+            + path.encode()
+            + b" HTTP/1.1\r\n"
+            + self.head
+            + f"Content-Type: {content_type}\r\nContent-Length: {len(body)}\r\n\r\n".encode()
+            + body
+        )
+        status = int(self.file.readline().split()[1])
+        length = 0
+        while (line := self.file.readline()) not in (b"\r\n", b""):
+            name, _, value = line.partition(b":")
+            if name.strip().lower() == b"content-length":
+                length = int(value)
+        return status, self.file.read(length)
+
+    def close(self) -> None:
+        self.file.close()
+        self.sock.close()
+
+
 def start_server(
     url: str, port: int, http: str | None = None, body_workers: int | None = None
 ) -> subprocess.Popen[bytes]:
@@ -166,6 +207,7 @@ def bench_post(
     quiet: bool = False,
     latencies: list[float] | None = None,
     form: str = "json",
+    poster: RawPoster | None = None,
 ) -> list[int]:
     """`posts` trials posted into consecutive 50-trial sessions (the paper's protocol, 12 arms)
     of one participant; the first 10 posts warm up and are not counted. Returns the ids of
@@ -196,11 +238,18 @@ def bench_post(
                 c.post(f"/api/sessions/{s['id']}/abort", json={"reason": "benchmark done"})
                 break
             body = bodies[done % len(bodies)]
-            t0 = time.perf_counter()
-            r = c.post(f"/api/sessions/{s['id']}/trials/{n}", content=body, headers=headers)
-            dt = time.perf_counter() - t0
-            if r.status_code != 200:
-                raise RuntimeError(r.text)
+            path = f"/api/sessions/{s['id']}/trials/{n}"
+            if poster is None:
+                t0 = time.perf_counter()
+                r = c.post(path, content=body, headers=headers)
+                dt = time.perf_counter() - t0
+                status, answer = r.status_code, r.content
+            else:
+                t0 = time.perf_counter()
+                status, answer = poster.post(path, body, headers["content-type"])
+                dt = time.perf_counter() - t0
+            if status != 200:
+                raise RuntimeError(answer.decode(errors="replace"))
             done += 1
             if n == 50:
                 completed.append(s["id"])
@@ -237,15 +286,22 @@ def _client_process(
     form: str,
     go: Any,
     out: Any,
+    poster: str = "httpx",
 ) -> None:
     """One external session's client in a process of its own: waits for `go`, then puts
-    (latencies in ms, its CPU seconds) on `out`."""
+    (latencies in ms, its CPU seconds) on `out`. Trials are posted by httpx, or by a
+    `RawPoster` (`poster` "raw"; the sessions are still set up through httpx)."""
     latencies: list[float] = []
+    raw = RawPoster(base_url, cookies) if poster == "raw" else None
     with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
         go.wait()
         cpu0 = time.process_time()
-        bench_post(ck, posts, 60.0, label, None, quiet=True, latencies=latencies, form=form)
+        bench_post(
+            ck, posts, 60.0, label, None, quiet=True, latencies=latencies, form=form, poster=raw
+        )
         out.put((latencies, time.process_time() - cpu0))
+    if raw is not None:
+        raw.close()
 
 
 def bench_concurrent(
@@ -256,26 +312,40 @@ def bench_concurrent(
     n_clients: int = 4,
     form: str = "json",
     clients: str = "processes",
+    poster: str = "httpx",
 ) -> None:
     """`n_clients` external sessions (one participant and client each) posting at once, on
     one login (logging in four times at once would meet the login rate limit). Each client
     is a process of its own (`clients` "processes", as separate rigs would be: no client
     waits for another's interpreter lock to read its answer) or a thread of this one
-    ("threads", as figures before the option were measured). The server's CPU time is
-    counted over the whole run (session set-up included) per trial posted."""
+    ("threads", as figures before the option were measured). Each posts its trials through
+    httpx or, with `poster` "raw", a `RawPoster`. The server's CPU time is counted over the
+    whole run (session set-up included) per trial posted."""
     results: list[list[float]] = []
     client_cpu = 0.0
+    jar = {c.name: c.value for c in cookies.jar if c.value is not None}
     if clients == "threads":
         results = [[] for _ in range(n_clients)]
         cpu0, main0 = _server_cpu(server_pid)
         own0 = time.process_time()
 
         def run(k: int) -> None:
+            raw = RawPoster(base_url, jar) if poster == "raw" else None
             with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
                 lat = results[k]
                 bench_post(
-                    ck, posts, 60.0, f"conc{k}-{form}", None, quiet=True, latencies=lat, form=form
+                    ck,
+                    posts,
+                    60.0,
+                    f"conc{k}-{form}",
+                    None,
+                    quiet=True,
+                    latencies=lat,
+                    form=form,
+                    poster=raw,
                 )
+            if raw is not None:
+                raw.close()
 
         threads = [threading.Thread(target=run, args=(k,)) for k in range(n_clients)]
         for th in threads:
@@ -286,11 +356,10 @@ def bench_concurrent(
     else:
         ctx = multiprocessing.get_context("spawn")
         go, out = ctx.Event(), ctx.Queue()
-        jar = {c.name: c.value for c in cookies.jar if c.value is not None}
         procs = [
             ctx.Process(
                 target=_client_process,
-                args=(base_url, jar, posts, f"conc{k}-{form}-p", form, go, out),
+                args=(base_url, jar, posts, f"conc{k}-{form}-p", form, go, out, poster),
             )
             for k in range(n_clients)
         ]
@@ -319,7 +388,7 @@ def bench_concurrent(
         )
     print(
         f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz, client "
-        f"{clients}), n={a.size}: "
+        f"{clients}, {poster}), n={a.size}: "
         f"p50 {np.percentile(a, 50):.1f} ms, p99 {np.percentile(a, 99):.1f} ms, "
         f"max {a.max():.1f} ms{cpu} ({load()})"
     )
@@ -507,6 +576,12 @@ def main() -> None:
     ap.add_argument("--http", choices=["h11", "httptools"], default=None)
     ap.add_argument("--clients", choices=["processes", "threads"], default="processes")
     ap.add_argument(
+        "--poster",
+        choices=["httpx", "raw"],
+        default="httpx",
+        help="how the concurrent clients post trials (raw: `RawPoster`, the least client CPU)",
+    )
+    ap.add_argument(
         "--body-workers", type=int, default=None, help="the server's (default: its own choice)"
     )
     args = ap.parse_args()
@@ -548,6 +623,7 @@ def main() -> None:
                         proc.pid,
                         form=form,
                         clients=args.clients,
+                        poster=args.poster,
                     )
             if done and "rescore" in only:
                 bench_rescore(c, done[0], db, proc.pid)

@@ -73,7 +73,7 @@ def finite_array(
         raise ValueError(f"{name}: expected shape {want_txt}, got {arr.shape}")
     if arr.size == 0 and not allow_empty:
         raise ValueError(f"{name}: must not be empty")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():  # the method: np.all's dispatch costs more than the test
         raise ValueError(f"{name}: contains NaN or infinite values")
     return arr
 

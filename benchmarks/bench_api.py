@@ -8,7 +8,9 @@
    be; ``--clients threads``: one thread each of the benchmark's process), 400 posts each by
    default (``--concurrent-posts``: 1,600 latencies, so that p99 is not the 4th-slowest of
    400, which swings by tens of ms between runs here). Each series is run
-   with the body as JSON and as MessagePack (``--forms json msgpack``, the same values).
+   with the body as JSON and as MessagePack (``--forms json msgpack``, the same values). The
+   clients post through httpx, or with ``--poster raw`` over a bare socket (`RawPoster`: about
+   1 ms less of client CPU per request on the cores the server runs on).
 2. ``POST /api/sessions/{id}/rescore`` with ``{}`` of a 50-trial session (robot at 1 kHz).
 3. ``GET /api/export/studies/{id}.csv`` of 1,000 sessions × 50 trials (long format),
    streamed to the client: total wall time.
@@ -21,10 +23,11 @@ Every figure is printed with the machine's load averages: on a shared machine co
 server's CPU time per request (its body workers' included) more than wall latency.
 
 Usage: ``python benchmarks/bench_api.py [--posts 400] [--sessions 1000] [--only post rescore]
-[--forms json msgpack] [--http h11] [--body-workers N]``; SQLite in a temporary directory by
-default, or ``--database-url postgresql+psycopg://...``. ``--http`` picks uvicorn's HTTP parser
-(default: uvicorn's own choice, httptools when it is installed); ``--body-workers`` the server's
-body worker processes (default: its own choice, `server.settings.default_body_workers`).
+[--forms json msgpack] [--http h11] [--body-workers N] [--poster raw]``; SQLite in a temporary
+directory by default, or ``--database-url postgresql+psycopg://...``. ``--http`` picks
+uvicorn's HTTP parser (default: uvicorn's own choice, httptools when it is installed);
+``--body-workers`` the server's body worker processes (default: its own choice,
+`server.settings.default_body_workers`).
 """
 
 from __future__ import annotations

@@ -57,13 +57,25 @@ def prepare_database_location(url: str) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
 
 
+MAX_DEFAULT_BODY_WORKERS = 4
+"""The most body workers started by default (each an interpreter of about 45 MB at rest)."""
+
+
 def default_body_workers() -> int:
-    """One body worker on a machine (or CPU set) of two or more cores, else none."""
+    """As many body workers as the machine (or CPU set) has cores, up to
+    `MAX_DEFAULT_BODY_WORKERS`, on two or more cores; none on one.
+
+    One per core, not one fewer: the serving process spends much of a trial waiting (for the
+    interpreter lock, the write lock, the disk), so on 2 cores two workers keep every body off
+    its interpreter, which is what four labs posting at once queue on. Measured with
+    `benchmarks/bench_api.py` (4 sessions posting at once, runs alternated): p99 38–48 ms in 5
+    runs with two workers against 44–63 ms in 6 with one for MessagePack bodies, 50–61 ms
+    against 60–73 ms for JSON, and less server CPU per trial."""
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux
         cores = os.cpu_count() or 1
-    return 1 if cores >= 2 else 0
+    return min(cores, MAX_DEFAULT_BODY_WORKERS) if cores >= 2 else 0
 
 
 class Settings(BaseSettings):
@@ -120,8 +132,9 @@ class Settings(BaseSettings):
         shutdown_grace_s: how long shutdown waits for a worker to finish its trial.
         body_workers: processes, besides the serving one, that read posted raw-signal trial
             bodies and encode them for storage (`server.body_workers`), so that several labs
-            posting at once use more than one core. Default: 1 on a machine (or CPU set) of
-            two or more cores, else 0; 0: the serving process reads every body itself.
+            posting at once use more than one core. Default (`default_body_workers`): one per
+            core, up to 4, on a machine (or CPU set) of two or more cores, else 0; 0: the
+            serving process reads every body itself.
     """
 
     model_config = SettingsConfigDict(env_prefix="COHAND_", extra="ignore")

@@ -20,7 +20,7 @@ from pydantic import ValidationError
 from server.body_workers import MIN_BYTES, BodyWorkers, prepare, wanted
 from server.db.codec import encode_request_signals
 from server.routes.external import parse_trial_body
-from server.settings import Settings, default_body_workers
+from server.settings import MAX_DEFAULT_BODY_WORKERS, Settings, default_body_workers
 from tests.test_server_external import hand_signals
 from tests.test_server_msgpack import stored_blobs
 
@@ -90,8 +90,12 @@ def test_small_and_live_bodies_are_not_sent() -> None:
 def test_the_default_count_follows_the_cores(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0})
     assert default_body_workers() == 0
-    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1, 2, 3})
-    assert default_body_workers() == 1
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1})
+    assert default_body_workers() == 2
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1, 2})
+    assert default_body_workers() == 3
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: set(range(16)))
+    assert default_body_workers() == MAX_DEFAULT_BODY_WORKERS == 4
     monkeypatch.setenv("COHAND_BODY_WORKERS", "3")
     assert Settings().body_workers == 3
     monkeypatch.setenv("COHAND_BODY_WORKERS", "-1")

@@ -1,3 +1,3 @@
-from cohand.cli import main
+from cohand.cli import entry
 
-raise SystemExit(main())
+raise SystemExit(entry())

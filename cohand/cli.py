@@ -5,6 +5,10 @@ sets ``func`` on each parser to a callable ``func(args) -> int`` returning the e
 `COMMANDS` names the module of each command, so a run of one command imports only its module
 (each pulls in a different stack: the server's settings and database, or the simulation); help
 and unknown commands load them all.
+
+`entry` is the installed ``cohand`` program and ``python -m cohand``: `main` on the process's
+arguments, after starting the campaign workers' forkserver for a command that runs a local
+campaign (`runs_local_campaign`), so that the workers' imports begin before this process's own.
 """
 
 from __future__ import annotations
@@ -68,3 +72,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def runs_local_campaign(words: Sequence[str]) -> bool:
+    """Whether a command line (without the program name) runs a campaign on a LocalCluster:
+    ``simulate`` and ``campaign run`` without ``--scheduler``, unless it asks for help."""
+    if {"-h", "--help"} & set(words):
+        return False
+    if words[:1] == ["simulate"]:
+        return True
+    return list(words[:2]) == ["campaign", "run"] and not any(
+        w == "--scheduler" or w.startswith("--scheduler=") for w in words
+    )
+
+
+def entry() -> int:
+    """The ``cohand`` program: `main` on ``sys.argv``, the forkserver of a local campaign's
+    workers started first (`cohand.campaign.forkserver`; about 0.35 s sooner than the command
+    itself would start it). Bad arguments still end at once with their one line; the
+    forkserver then ends with this process."""
+    words = sys.argv[1:]
+    if runs_local_campaign(words):
+        from cohand.campaign.forkserver import start_forkserver
+
+        start_forkserver()
+    return main(words)

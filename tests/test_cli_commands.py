@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 
@@ -55,3 +56,49 @@ def test_simulate_does_not_import_the_server() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
     )
     assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout + out.stderr
+
+
+@pytest.mark.parametrize(
+    ("words", "local"),
+    [
+        (["simulate"], True),
+        (["simulate", "--subjects", "3", "--out", "x"], True),
+        (["campaign", "run", "spec.toml", "--out", "d"], True),
+        (["campaign", "run", "spec.toml", "--scheduler", "tcp://h:8786"], False),
+        (["campaign", "run", "spec.toml", "--scheduler=tcp://h:8786"], False),
+        (["campaign", "report", "d"], False),
+        (["simulate", "--help"], False),
+        (["campaign", "run", "-h"], False),
+        (["serve"], False),
+        ([], False),
+    ],
+)
+def test_which_command_lines_run_a_local_campaign(words: list[str], local: bool) -> None:
+    assert cli.runs_local_campaign(words) is local
+
+
+def test_the_program_starts_the_forkserver_before_a_local_campaign_only(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from cohand.campaign import forkserver
+
+    events: list[str] = []
+    monkeypatch.setattr(forkserver, "start_forkserver", lambda: events.append("fork") or True)
+    monkeypatch.setattr(cli, "main", lambda words: events.append(" ".join(words)) or 0)
+    for argv in (["simulate", "--subjects", "2"], ["campaign", "report", "d"]):
+        monkeypatch.setattr(sys, "argv", ["cohand", *argv])
+        assert cli.entry() == 0
+    assert events == ["fork", "simulate --subjects 2", "campaign report d"]
+
+
+def test_the_forkserver_module_imports_only_the_standard_library() -> None:
+    code = (
+        "import json, sys\n"
+        "import cohand.campaign.forkserver\n"
+        "print(json.dumps(sorted(m.split('.')[0] for m in sys.modules)))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    loaded = set(json.loads(out.stdout.strip().splitlines()[-1]))
+    assert not loaded & {"numpy", "distributed", "dask", "experiment", "server"}, loaded

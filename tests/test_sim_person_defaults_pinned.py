@@ -11,7 +11,7 @@ import os
 import subprocess
 import sys
 
-from cohand.campaign.engine import BLAS_THREAD_VARS
+from cohand.campaign.forkserver import BLAS_THREAD_VARS
 from experiment.actions import ActionSpace
 from experiment.sim.cohort import draw_cohort
 from experiment.sim.comfort import expected_comfort
@@ -220,7 +220,7 @@ print(json.dumps({"trials": trials, "persons": persons}))
 
 def test_a_default_cohorts_trials_and_probes_are_unchanged() -> None:
     # Run in a fresh process with one BLAS thread, as a campaign worker is
-    # (`cohand.campaign.engine.single_thread_blas`): in a process that has already run other
+    # (`cohand.campaign.forkserver.single_thread_blas`): in a process that has already run other
     # tests some results differ in their last bit, and so do they with another BLAS thread
     # count; an earlier campaign test in this process may have set the variables already, so
     # they are set here whatever this process inherited.

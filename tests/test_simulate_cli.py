@@ -293,7 +293,7 @@ def test_the_campaign_engine_writes_what_a_serial_run_of_every_person_writes(
     byte, summary.json but for its wall time."""
     import os
 
-    from cohand.campaign.engine import BLAS_THREAD_VARS
+    from cohand.campaign.forkserver import BLAS_THREAD_VARS
 
     flags = [
         "--subjects", "2", "--trials", "13", "--seed", "5",

@@ -32,19 +32,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from cohand.campaign.forkserver import (
+    FORKSERVER_PRELOAD,
+    single_thread_blas,
+    start_forkserver,
+)
 from cohand.campaign.store import CampaignStore
 from experiment.campaign.cells import Task, code_version, cross, tasks
 from experiment.campaign.execute import TaskResult, run_task
 from experiment.campaign.spec import CampaignSpec
-
-BLAS_THREAD_VARS: tuple[str, ...] = (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "BLIS_NUM_THREADS",
-    "NUMEXPR_NUM_THREADS",
-)
-
 
 LOCAL_WORKER_CONFIG: dict[str, Any] = {
     "distributed.worker.profile.enabled": False,
@@ -54,20 +50,6 @@ LOCAL_WORKER_CONFIG: dict[str, Any] = {
 task's stack every 10 ms) and glibc's default heap trimming (the Nanny's 64 KiB threshold
 turns a simulation's short-lived arrays into system calls: about 10 % more CPU time in
 `cohand simulate`). See https://distributed.dask.org/en/stable/worker-memory.html."""
-
-FORKSERVER_PRELOAD: tuple[str, ...] = (
-    "distributed",
-    "numpy",
-    "experiment.campaign.execute",
-    "experiment.sim.environment",
-    "experiment.sim.human_source",
-    "experiment.sim.robot_backend",
-    "cohand.campaign.engine",
-)
-"""What the LocalCluster's worker processes import before they start: they are forked from one
-``forkserver`` process (where the platform has it) that imported these once, instead of each
-spawned afresh to import them again (about 2 CPU s a worker). See
-https://docs.python.org/3/library/multiprocessing.html#contexts-and-start-methods."""
 
 _TASK_LOCK = threading.Lock()
 
@@ -107,13 +89,6 @@ class RunSummary:
     wall_s: float = 0.0
 
 
-def single_thread_blas() -> None:
-    """One BLAS thread per worker process: the workers already fill the cores, and a fixed
-    summation order keeps results bit-identical across machines. Spawned workers inherit it."""
-    for var in BLAS_THREAD_VARS:
-        os.environ[var] = "1"
-
-
 @contextmanager
 def single_thread_blas_here() -> Iterator[None]:
     """Within the block, one BLAS thread in this process too (and the workers', as
@@ -126,24 +101,6 @@ def single_thread_blas_here() -> Iterator[None]:
     single_thread_blas()
     with threadpool_limits(limits=1, user_api="blas"):
         yield
-
-
-def start_forkserver() -> bool:
-    """Start, now, the ``forkserver`` process that a LocalCluster's workers are forked from,
-    importing `FORKSERVER_PRELOAD` (with one BLAS thread, as `single_thread_blas`), so that its
-    imports run on another core while this process imports ``distributed`` and starts the
-    scheduler; otherwise the first worker would ask for it only then, and wait for its imports.
-    False (and nothing started) where the platform has no forkserver. See
-    https://docs.python.org/3/library/multiprocessing.html#multiprocessing.set_forkserver_preload.
-    """
-    if "forkserver" not in multiprocessing.get_all_start_methods():
-        return False
-    from multiprocessing import forkserver
-
-    single_thread_blas()
-    multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
-    forkserver.ensure_running()
-    return True
 
 
 def local_cluster(workers: int) -> Any:

@@ -24,12 +24,16 @@ never decides a refusal, and every answer is the one the serving process alone w
 counts the trial posts being handled). A body goes to a worker only while another trial post is
 being handled too: alone, the serving process reads it faster itself (sending a 60 Hz body and
 its arrays through a pipe costs about 1–2 ms, which concurrency repays and a lone request does
-not). It takes an idle worker, if there is one, and waits for its answer on a pipe (the thread
-releases the interpreter while it waits); with every worker busy it gives None at once, so the
-serving process reads that body itself and the load spreads over the worker and the serving
-process. Only bodies of at least `MIN_BYTES` go to a worker (a three-scores body is read faster
-than it is sent), and none that spells ``t_end``: a live session's robot series
-(`LiveTrialBody`), which only the serving process can read against its streams.
+not). It takes an idle worker and waits for its answer on a pipe (the thread releases the
+interpreter while it waits). With every worker busy it waits up to `IDLE_WAIT_S` for one to
+become idle (a worker reads a 10 s, 60 Hz body in about 3–8 ms), and only then gives None, so
+that the serving process reads that body itself: its interpreter, which every post's recording
+needs, takes a body only when the workers are that far behind. (Measured on 2 cores, two
+workers, four sessions posting at once: p99 5–8 ms lower than reading a body in place as soon
+as both workers are busy; `benchmarks/bench_api.py`.) Only bodies of at least `MIN_BYTES` go
+to a worker (a three-scores body is read faster than it is sent), and none that spells
+``t_end``: a live session's robot series (`LiveTrialBody`), which only the serving process can
+read against its streams.
 
 Workers are started with ``spawn`` (a fresh interpreter: the server's threads, locks and
 database connections are not copied into it) when the app starts, and stopped when it stops.
@@ -69,6 +73,8 @@ MIN_BYTES = 16 * 1024
 """Smaller bodies are read in the serving process (sending them costs more than reading)."""
 LIVE_MARKER = b"t_end"
 """Bodies containing this text are read in the serving process (live trials' robot series)."""
+IDLE_WAIT_S = 0.05
+"""How long a trial post waits for a busy worker to become idle before reading its body itself."""
 START_TIMEOUT_S = 60.0
 ANSWER_TIMEOUT_S = 30.0
 _READY = b"ready"
@@ -171,15 +177,19 @@ class BodyWorkers:
     """`count` worker processes for `prepare` (none with `count` 0: every body is read in the
     serving process). Thread-safe; `start` and `stop` bracket the app's life."""
 
-    def __init__(self, count: int, share_from: int = 2) -> None:
+    def __init__(self, count: int, share_from: int = 2, wait_s: float = IDLE_WAIT_S) -> None:
         """`share_from`: a body goes to a worker only while at least this many trial posts are
-        being handled (`request`), its own included; 1: every body worth sending."""
+        being handled (`request`), its own included; 1: every body worth sending. `wait_s`:
+        how long a body waits for a busy worker (0: it is read in place at once)."""
         if count < 0:
             raise ValueError(f"count: must be >= 0, got {count}")
         if share_from < 1:
             raise ValueError(f"share_from: must be >= 1, got {share_from}")
+        if not 0.0 <= wait_s <= ANSWER_TIMEOUT_S:
+            raise ValueError(f"wait_s: must lie in [0, {ANSWER_TIMEOUT_S}] s, got {wait_s}")
         self.count = count
         self.share_from = share_from
+        self.wait_s = wait_s
         self._active = 0
         self.sent = 0  # bodies answered by a worker
         self.restarts = 0  # workers started anew after one died
@@ -239,15 +249,22 @@ class BodyWorkers:
         self, raw: bytes, msgpack: bool, scoring: ScoringConfig | None = None
     ) -> PreparedBody | None:
         """`prepare(raw, msgpack, scoring)` in an idle worker, blocking until it answers; None
-        when the request is the only one (`share_from`), no worker is idle, the body is not
-        worth sending (`wanted`), the fast path did not accept it, or the worker failed (then a
-        new one is started in the background)."""
+        when the request is the only one (`share_from`), no worker became idle within
+        `wait_s` (none waited for when none is running), the body is not worth sending
+        (`wanted`), the fast path did not accept it, or the worker failed (then a new one is
+        started in the background)."""
         if self._active < self.share_from or not wanted(raw):
             return None
         try:
             worker = self._idle.get_nowait()
         except queue.Empty:
-            return None
+            # (`_all` read without the lock: at worst one post waits, or does not, in vain)
+            if not self._all or self.wait_s <= 0.0:
+                return None
+            try:
+                worker = self._idle.get(timeout=self.wait_s)
+            except queue.Empty:
+                return None
         # the configuration travels as its plain form (ScoringConfig holds a read-only mapping)
         header = (msgpack, None if scoring is None else scoring.to_dict())
         try:

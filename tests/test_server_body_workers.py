@@ -8,7 +8,10 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import pickle
+import queue
 import signal
+import threading
 import time
 from typing import Any
 
@@ -17,7 +20,7 @@ import pytest
 from fastapi import HTTPException
 from pydantic import ValidationError
 
-from server.body_workers import MIN_BYTES, BodyWorkers, prepare, wanted
+from server.body_workers import MIN_BYTES, BodyWorkers, PreparedBody, _Worker, prepare, wanted
 from server.db.codec import encode_request_signals
 from server.routes.external import parse_trial_body
 from server.settings import MAX_DEFAULT_BODY_WORKERS, Settings, default_body_workers
@@ -280,3 +283,73 @@ def test_a_worker_scores_a_body_for_the_sessions_kept_engine(worker_client, monk
     )
     assert r.status_code == 200 and len(calls) == 2
     assert r.json()["metrics"]["tau"] == pytest.approx(0.6)
+
+
+class _AnsweringConn:
+    """The serving process's end of a worker's pipe, answering `prepare` itself."""
+
+    def __init__(self) -> None:
+        self.sent: list[bytes] = []
+
+    def send_bytes(self, data: bytes) -> None:
+        self.sent.append(data)
+
+    def poll(self, timeout: float) -> bool:
+        return True
+
+    def recv_bytes(self) -> bytes:
+        return pickle.dumps(prepare(self.sent[-1], False))
+
+
+def _pool(wait_s: float, *, workers: int = 1) -> tuple[BodyWorkers, list[_Worker]]:
+    """A pool of `workers` stand-in workers, all busy (none idle), and every post shared."""
+    pool = BodyWorkers(workers, share_from=1, wait_s=wait_s)
+    made = [_Worker(None, _AnsweringConn()) for _ in range(workers)]  # type: ignore[arg-type]
+    pool._all.extend(made)
+    return pool, made
+
+
+def test_a_body_waits_for_a_busy_worker_to_become_idle() -> None:
+    pool, (worker,) = _pool(wait_s=5.0)
+    raw = _raw(long_hand_signals(), "json")
+    timer = threading.Timer(0.05, pool._idle.put, [worker])  # the worker finishes its body
+    timer.start()
+    with pool.request():
+        answer = pool.prepare(raw, False)
+    timer.join()
+    assert isinstance(answer, PreparedBody) and pool.sent == 1
+    assert answer.sha256 == hashlib.sha256(raw).hexdigest()
+    assert pool._idle.get_nowait() is worker  # given back for the next body
+
+
+def test_a_body_is_read_in_place_when_no_worker_frees_up_in_time() -> None:
+    pool, _ = _pool(wait_s=0.01)
+    with pool.request():
+        assert pool.prepare(_raw(long_hand_signals(), "json"), False) is None
+    assert pool.sent == 0
+
+
+class _NoWaiting:
+    """An idle-worker queue that is empty and fails the test if anyone waits on it."""
+
+    def get_nowait(self) -> Any:
+        raise queue.Empty
+
+    def get(self, timeout: float | None = None) -> Any:
+        raise AssertionError(f"waited {timeout} s for a worker")
+
+
+@pytest.mark.parametrize(("workers", "wait_s"), [(0, 5.0), (1, 0.0)])
+def test_nothing_is_waited_for_without_a_running_worker_or_a_wait(
+    workers: int, wait_s: float
+) -> None:
+    pool, _ = _pool(wait_s, workers=workers)
+    pool._idle = _NoWaiting()  # type: ignore[assignment]
+    with pool.request():
+        assert pool.prepare(_raw(long_hand_signals(), "json"), False) is None
+
+
+@pytest.mark.parametrize("wait_s", [-0.1, math.nan, 31.0])
+def test_a_wait_outside_its_range_is_refused(wait_s: float) -> None:
+    with pytest.raises(ValueError, match="wait_s"):
+        BodyWorkers(1, wait_s=wait_s)

@@ -42,6 +42,8 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -281,6 +283,21 @@ def _server_cpu(server_pid: int | None) -> tuple[float, float]:
     return cpu_seconds(server_pid), _own_cpu_seconds(server_pid)
 
 
+@contextmanager
+def _session_client(
+    base_url: str, cookies: dict[str, str], poster: str
+) -> Iterator[tuple[httpx.Client, RawPoster | None]]:
+    """One external session's clients: httpx (it sets the sessions up, and posts the trials
+    unless `poster` is "raw") and, for "raw", the `RawPoster` that posts them."""
+    raw = RawPoster(base_url, cookies) if poster == "raw" else None
+    try:
+        with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
+            yield ck, raw
+    finally:
+        if raw is not None:
+            raw.close()
+
+
 def _client_process(
     base_url: str,
     cookies: dict[str, str],
@@ -295,16 +312,13 @@ def _client_process(
     (latencies in ms, its CPU seconds) on `out`. Trials are posted by httpx, or by a
     `RawPoster` (`poster` "raw"; the sessions are still set up through httpx)."""
     latencies: list[float] = []
-    raw = RawPoster(base_url, cookies) if poster == "raw" else None
-    with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
+    with _session_client(base_url, cookies, poster) as (ck, raw):
         go.wait()
         cpu0 = time.process_time()
         bench_post(
             ck, posts, 60.0, label, None, quiet=True, latencies=latencies, form=form, poster=raw
         )
         out.put((latencies, time.process_time() - cpu0))
-    if raw is not None:
-        raw.close()
 
 
 def bench_concurrent(
@@ -333,22 +347,11 @@ def bench_concurrent(
         own0 = time.process_time()
 
         def run(k: int) -> None:
-            raw = RawPoster(base_url, jar) if poster == "raw" else None
-            with httpx.Client(base_url=base_url, timeout=120, cookies=cookies) as ck:
-                lat = results[k]
+            with _session_client(base_url, jar, poster) as (ck, raw):
+                label, lat = f"conc{k}-{form}", results[k]
                 bench_post(
-                    ck,
-                    posts,
-                    60.0,
-                    f"conc{k}-{form}",
-                    None,
-                    quiet=True,
-                    latencies=lat,
-                    form=form,
-                    poster=raw,
+                    ck, posts, 60.0, label, None, quiet=True, latencies=lat, form=form, poster=raw
                 )
-            if raw is not None:
-                raw.close()
 
         threads = [threading.Thread(target=run, args=(k,)) for k in range(n_clients)]
         for th in threads:

@@ -77,11 +77,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 def runs_local_campaign(words: Sequence[str]) -> bool:
     """Whether a command line (without the program name) runs a campaign on a LocalCluster:
     ``simulate`` and ``campaign run`` without ``--scheduler``, unless it asks for help."""
+    words = list(words)
     if {"-h", "--help"} & set(words):
         return False
     if words[:1] == ["simulate"]:
         return True
-    return list(words[:2]) == ["campaign", "run"] and not any(
+    return words[:2] == ["campaign", "run"] and not any(
         w == "--scheduler" or w.startswith("--scheduler=") for w in words
     )
 

@@ -9,12 +9,14 @@ import copy
 import hashlib
 import json
 import math
+import threading
 from typing import Any
 
 import msgspec
 import numpy as np
 import pydantic_core
 import pytest
+import simdjson
 from fastapi import HTTPException
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -22,7 +24,7 @@ from hypothesis import strategies as st
 from experiment.signals import TrialSignals
 from server.media import MSGPACK
 from server.routes.external import ParsedTrial, parse_checked, parse_trial_body
-from server.schemas.signals_json import fast_signals
+from server.schemas.signals_json import fast_signals, simd_signals
 from server.schemas.signals_msgpack import fast_signals_msgpack
 from tests.test_server_external import hand_signals
 
@@ -327,3 +329,122 @@ def test_joint_name_longer_than_64_characters_is_refused_on_both_paths(extra: st
         assert error["type"] == "string_too_long"
         assert error["loc"] == ["body", "joint_angles", long_name, "[key]"]
         assert parse(_with_joint_text('"' + "j" * 64 + '"', extra)).signals is not None
+
+
+def test_a_body_without_extra_is_read_by_simdjson_and_one_with_extra_is_not() -> None:
+    body = _body(600, np.random.default_rng(11))
+    raw = _dump(body).encode()
+    simd = simd_signals(raw)
+    assert simd is not None
+    checked = parse_checked(raw).signals
+    assert checked is not None and _bits(simd) == _bits(checked)
+    with_extra = _dump({**body, "extra": {"rig": "left"}}).encode()
+    assert simd_signals(with_extra) is None
+    assert fast_signals(with_extra) is not None  # the typed decoding reads it
+    _assert_same(with_extra)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        # rows of two numbers each by len(), and four numbers in all, but seven arrays
+        ("robot_tau", [[1.0, []], [[2.0], 3.0], [4.0, 5.0]]),
+        ("robot_tau", [[1.0], [[2.0]], [3.0]]),  # an array standing in for a number
+        ("head_pos", [[1.0, 0.0, 0.5], [1.0, 0.0, 0.5], [1.0, 0.0]]),  # ragged
+        ("head_pos", [[1.0, 0.0, 0.5], [1.0, 0.0, 0.5], [1.0, 0.0, 0.5, 0.0]]),
+        ("head_pos", [[1.0, 0.0, 0.5], [1.0, 0.0, 0.5], [[1.0, 0.0, 0.5]]]),
+        ("head_pos", [[1.0, 0.0, 0.5], [1.0, 0.0, 0.5], 1.0]),  # a number among rows
+        ("head_pos", [[], [], []]),
+        ("t", [0.0, [1.0], 2.0]),
+        ("t", [[0.0], [1.0], [2.0]]),  # t is (T,)
+        ("robot_tau", [1.0, 1.0, 1.0]),  # robot_tau is (T, D)
+        ("joint_angles", {"right_elbow": [0.1, [0.2], 0.3]}),
+        ("joint_angles", {"right_elbow": [[0.1], [0.2, []], [0.3]]}),
+        ("joint_angles", {"right_elbow": []}),
+        ("joint_angles", {"right_elbow": [0.1, "0.2", 0.3]}),
+        ("joint_angles", {"right_elbow": [0.1, None, 0.3]}),
+        ("joint_angles", [0.1, 0.2, 0.3]),
+        ("duration", True),
+        ("duration", "5"),
+        ("duration", [5.0]),
+        ("t_robot_start", 10**30),
+        ("robot_qd", [[2**64]] * 3),
+        ("robot_qd", [[-(2**63) - 1]] * 3),
+    ],
+)
+def test_simdjson_refuses_what_its_structure_checks_name(field: str, value: Any) -> None:
+    raw = json.dumps({**hand_signals(), field: value}).encode()
+    assert simd_signals(raw) is None
+    _assert_same(raw)
+
+
+@pytest.mark.parametrize(
+    "raw",
+    [
+        b'{"t": [0.0, 1.0, 2.0], ' + json.dumps(hand_signals()).encode()[1:],  # t twice
+        json.dumps(hand_signals()).replace('"right_wrist"', '"right_elbow"').encode(),
+        json.dumps(hand_signals()).encode() + b" x",
+        b"\xef\xbb\xbf" + json.dumps(hand_signals()).encode(),  # a byte-order mark
+        json.dumps(hand_signals()).encode() + b"\x00",
+        json.dumps(hand_signals()).encode()[:-1],
+        json.dumps(hand_signals()).encode().replace(b"0.5", b"0.5\xff", 1),
+        json.dumps({**hand_signals(), "joint_angles": {"elbow[0]": [0.1, 0.2, 0.3]}}).encode(),
+    ],
+)
+def test_simdjson_refuses_duplicates_and_broken_text(raw: bytes) -> None:
+    assert simd_signals(raw) is None
+    _assert_same(raw)
+
+
+def _simd_doubles(numbers: list[str]) -> bytes:
+    """simdjson's doubles of JSON numbers (texts), as `simd_signals` copies a series out."""
+    return bytes(simdjson.Parser().parse(f"[{','.join(numbers)}]".encode()).as_buffer(of_type="d"))
+
+
+def test_simdjson_reads_integers_to_the_nearest_double_as_python_does() -> None:
+    """Integers of up to 64 bits (beyond them simdjson refuses the body, see above) become
+    the nearest double, ties to even, as Python's float() (and so numpy) rounds them."""
+    ints = [2**53 + 1, 2**53 + 3, 2**62 + 2**9 + 1, 2**63 - 1, 2**63 + 1025, 2**64 - 1]
+    ints += [-(2**63), -(2**53) - 1, 0, -0, 7]
+    assert _simd_doubles([str(x) for x in ints]) == np.array([float(x) for x in ints]).tobytes()
+    # and in a body, the integers the physical bounds allow, as on the checked path
+    body = {**hand_signals(), "head_quat": [[1, 0, 0, 0]] * 3, "robot_t": [0, 1, 2]}
+    text = json.dumps(body)
+    minus_zero = text.replace('"robot_qd": [[2.0], [2.0]', '"robot_qd": [[-0], [-0.0]', 1)
+    assert minus_zero != text
+    for raw in (text.encode(), minus_zero.encode()):  # -0 is the integer 0 on both paths
+        simd, checked = simd_signals(raw), parse_checked(raw).signals
+        assert simd is not None and checked is not None and _bits(simd) == _bits(checked)
+    assert simd.robot_qd[:2, 0].tobytes() == np.array([0.0, -0.0]).tobytes()
+
+
+def test_simdjson_reads_random_doubles_to_the_same_bits_as_python() -> None:
+    """Random bit patterns (every exponent, subnormals too), spelt shortest, with 17 and with
+    13 significant digits: simdjson's doubles equal Python's reading of the text, bit for bit."""
+    values = np.random.default_rng(5).integers(0, 2**64, 4000, dtype=np.uint64).view(np.float64)
+    values = values[np.isfinite(values)]
+    for spell in (repr, lambda x: f"{x:.16e}", lambda x: f"{x:.12e}"):
+        texts = [spell(float(x)) for x in values]
+        assert _simd_doubles(texts) == np.array([float(x) for x in texts]).tobytes()
+    edges = ["5e-324", "2.4703282292062328e-324", "2.2250738585072011e-308", "1e-310", "1e-400"]
+    edges += ["-1e-400", "1.7976931348623157e308", "9007199254740993.0", "0.1e1", "1E+2"]
+    assert _simd_doubles(edges) == np.array([float(x) for x in edges]).tobytes()
+
+
+def test_simdjson_path_is_safe_from_many_threads() -> None:
+    raws = [_dump(_body(200, np.random.default_rng(k))).encode() for k in range(4)]
+    expected = [_bits(s) for s in map(simd_signals, raws) if s is not None]
+    assert len(expected) == 4
+    got: list[list[Any]] = [[] for _ in raws]
+
+    def run(k: int) -> None:
+        for _ in range(20):
+            signals = simd_signals(raws[k])
+            got[k].append(None if signals is None else _bits(signals))
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert got == [[e] * 20 for e in expected]

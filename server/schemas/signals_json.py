@@ -3,7 +3,29 @@ of `POST /api/sessions/{id}/trials/{n}` for a body that is plainly well formed.
 
 `fast_signals(raw)` gives the checked `TrialSignals`, or None when it is not sure; then the
 route takes its checked path (`server.routes.external`), which parses the body again and
-names what is wrong. It accepts exactly the bodies that path accepts, with the same numbers:
+names what is wrong. It accepts exactly the bodies that path accepts, with the same numbers.
+It reads a body one of two ways.
+
+A body without ``extra`` (a rig's usual trial) is parsed by simdjson (`simd_signals`), whose
+parser checks the whole text and reads every number to the nearest double, as msgspec and
+the checked path do; each series is then copied out as one buffer of doubles, without a
+Python float per number: a 10 s, 60 Hz body (330 KB) is read and checked in about 1.3 ms,
+against about 2.8 ms by the typed decoding below. It is accepted only if:
+
+- the body is an object (with no byte-order mark before it, which simdjson would skip and
+  the checked path refuses) with exactly the eleven fields of `SignalsBody`, each once, the
+  three times numbers (a boolean is no number here) and ``joint_angles`` an object of
+  plain names (see below), each once;
+- each series is an array of numbers (T,) or of equally long arrays of numbers (T, D);
+  simdjson copies nested arrays out flattened, so the body's ``[`` characters are counted:
+  once every key is a known or plain name and no value is a string, each ``[`` in the text
+  opens an array, and there must be exactly one per series and one per row, so that no
+  series hides an array inside a row (``[[1, []], [[2], 3]]`` has rows of two and four
+  numbers, but seven ``[``);
+- the arrays then pass `TrialSignals` and the physical bounds (`checked_signals`).
+
+Any other body (one with ``extra``, a big integer, anything simdjson refuses) is decoded as
+follows, and only then, if need be, by the checked path:
 
 - msgspec decodes the body against the fields of `SignalsBody` (no others), strictly: every
   number in a series must be a JSON number (a string, boolean or null is a decode error, as
@@ -30,12 +52,14 @@ numpy's conversion of nested lists, and with fewer short-lived objects for the c
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from itertools import chain
-from typing import Annotated, Any
+from typing import Annotated, Any, cast
 
 import msgspec
 import numpy as np
 import pydantic_core
+import simdjson
 from numpy.typing import NDArray
 
 from experiment.signals import TrialSignals
@@ -95,8 +119,89 @@ def _series(values: list[Any]) -> NDArray[np.float64] | None:
     return _rows(values) if kinds == {list} else None
 
 
+_SERIES = ("t", "robot_t")  # (T,), at least two samples (as SignalsBody)
+_ROW_SERIES = ("head_pos", "head_quat", "object_pos", "robot_tau", "robot_qd")  # (T, D)
+_TIMES = ("t_robot_start", "t_human_start", "duration")
+_FIELDS = frozenset((*_SERIES, *_ROW_SERIES, *_TIMES, "joint_angles"))
+# What simdjson raises for text it refuses or a value of another type than asked for.
+_SIMD_ERRORS = (ValueError, TypeError, RuntimeError, KeyError, IndexError)
+_OPEN_BRACKET = ord("[")
+_BOM = b"\xef\xbb\xbf"
+
+
+def _simd_array(value: Any) -> tuple[NDArray[np.float64], int] | None:
+    """A simdjson array of numbers -> ((T,), 1) or of equally long arrays of numbers ->
+    ((T, D), T + 1), the second item being the arrays it is made of; else None. The numbers
+    come out flattened however deep they lie, so the caller counts the arrays (module doc)."""
+    if not isinstance(value, simdjson.Array):
+        return None
+    n = len(value)
+    if n == 0:
+        return None
+    flat = np.frombuffer(value.as_buffer(of_type="d"), np.float64)
+    if not isinstance(value[0], simdjson.Array):
+        return (flat, 1) if flat.size == n else None
+    # the stubs type an Array as no Iterable; len() of a number raises TypeError
+    widths = set(map(len, cast("Iterable[Any]", value)))
+    if len(widths) != 1:
+        return None
+    (width,) = widths
+    if width == 0 or flat.size != n * width:
+        return None
+    return flat.reshape(n, width), n + 1
+
+
+def simd_signals(raw: bytes) -> TrialSignals | None:
+    """The checked signals of a plainly well-formed body without ``extra``, read by simdjson;
+    else None (see the module doc)."""
+    if raw.startswith(_BOM):  # simdjson skips it; JSON text has none (RFC 8259 §8.1)
+        return None
+    try:
+        doc = simdjson.Parser().parse(raw)  # a parser per call: thread-safe, as cheap
+        if not isinstance(doc, simdjson.Object) or len(doc) != len(_FIELDS):
+            return None
+        if set(doc.keys()) != _FIELDS:  # with the length: each field once, no other
+            return None
+        data: dict[str, Any] = {}
+        for name in _TIMES:
+            value = doc[name]
+            if type(value) is not float and type(value) is not int:
+                return None
+            data[name] = value
+        arrays = 0  # the arrays the body's series are made of
+        for name in (*_SERIES, *_ROW_SERIES):
+            read = _simd_array(doc[name])
+            if read is None or read[0].ndim != (1 if name in _SERIES else 2):
+                return None
+            if name in _SERIES and read[0].size < 2:
+                return None
+            data[name], arrays = read[0], arrays + read[1]
+        joint_values = doc["joint_angles"]
+        if not isinstance(joint_values, simdjson.Object) or len(joint_values) == 0:
+            return None
+        names = list(joint_values.keys())
+        if len(set(names)) != len(names) or not all(map(_plain, names)):
+            return None
+        joints: dict[str, NDArray[np.float64]] = {}
+        for joint in names:
+            read = _simd_array(joint_values[joint])
+            if read is None:
+                return None
+            joints[joint], arrays = read[0], arrays + read[1]
+    except _SIMD_ERRORS:
+        return None
+    # an array inside a row (module doc); numpy counts 4-6x faster than bytes.count
+    if np.count_nonzero(np.frombuffer(raw, np.uint8) == _OPEN_BRACKET) != arrays:
+        return None
+    data["joint_angles"] = joints
+    return checked_signals(data)
+
+
 def fast_signals(raw: bytes) -> TrialSignals | None:
     """The checked signals of a plainly well-formed body, else None (see the module doc)."""
+    signals = simd_signals(raw)
+    if signals is not None:
+        return signals
     try:
         body = _DECODER.decode(raw)
     except msgspec.MsgspecError:

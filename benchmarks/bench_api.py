@@ -7,7 +7,10 @@
    And with 4 external sessions posting at once (one client process each, as four rigs would
    be; ``--clients threads``: one thread each of the benchmark's process), 400 posts each by
    default (``--concurrent-posts``: 1,600 latencies, so that p99 is not the 4th-slowest of
-   400, which swings by tens of ms between runs here). Each series is run
+   400, which swings by tens of ms between runs here), each client its next trial as soon as
+   it has its answer (``--pace back-to-back``: a load far above any lab's, the server never
+   idle) or all four together once each has its answer to the last (``--pace together``:
+   four rigs ending a handover at the same moment). Each series is run
    with the body as JSON and as MessagePack (``--forms json msgpack``, the same values). The
    clients post through httpx, or with ``--poster raw`` over a bare socket (`RawPoster`: about
    1 ms less of client CPU per request on the cores the server runs on).
@@ -23,7 +26,8 @@ Every figure is printed with the machine's load averages: on a shared machine co
 server's CPU time per request (its body workers' included) more than wall latency.
 
 Usage: ``python benchmarks/bench_api.py [--posts 400] [--sessions 1000] [--only post rescore]
-[--forms json msgpack] [--http h11] [--body-workers N] [--poster raw]``; SQLite in a temporary
+[--forms json msgpack] [--http h11] [--body-workers N] [--poster raw]
+[--pace back-to-back together]``; SQLite in a temporary
 directory by default, or ``--database-url postgresql+psycopg://...``. ``--http`` picks
 uvicorn's HTTP parser (default: uvicorn's own choice, httptools when it is installed);
 ``--body-workers`` the server's body worker processes (default: its own choice,
@@ -36,6 +40,7 @@ import argparse
 import math
 import multiprocessing
 import os
+import queue
 import socket
 import subprocess
 import sys
@@ -213,10 +218,12 @@ def bench_post(
     latencies: list[float] | None = None,
     form: str = "json",
     poster: RawPoster | None = None,
+    barrier: Any = None,
 ) -> list[int]:
     """`posts` trials posted into consecutive 50-trial sessions (the paper's protocol, 12 arms)
-    of one participant; the first 10 posts warm up and are not counted. Returns the ids of
-    the sessions completed."""
+    of one participant; the first 10 posts warm up and are not counted. With a `barrier`
+    (``threading.Barrier`` or multiprocessing's), each trial is posted once every party has
+    reached it. Returns the ids of the sessions completed."""
     rng = np.random.default_rng(0)
     study = c.post("/api/studies", json={"name": f"bench-post-{label}"}).json()
     pid = c.post("/api/participants", json={"code": f"B-{label}"}).json()["id"]
@@ -244,6 +251,8 @@ def bench_post(
                 break
             body = bodies[done % len(bodies)]
             path = f"/api/sessions/{s['id']}/trials/{n}"
+            if barrier is not None:
+                barrier.wait()
             if poster is None:
                 t0 = time.perf_counter()
                 r = c.post(path, content=body, headers=headers)
@@ -307,16 +316,27 @@ def _client_process(
     go: Any,
     out: Any,
     poster: str = "httpx",
+    barrier: Any = None,
 ) -> None:
     """One external session's client in a process of its own: waits for `go`, then puts
     (latencies in ms, its CPU seconds) on `out`. Trials are posted by httpx, or by a
-    `RawPoster` (`poster` "raw"; the sessions are still set up through httpx)."""
+    `RawPoster` (`poster` "raw"; the sessions are still set up through httpx), each once
+    every client has reached it when a `barrier` is given."""
     latencies: list[float] = []
     with _session_client(base_url, cookies, poster) as (ck, raw):
         go.wait()
         cpu0 = time.process_time()
         bench_post(
-            ck, posts, 60.0, label, None, quiet=True, latencies=latencies, form=form, poster=raw
+            ck,
+            posts,
+            60.0,
+            label,
+            None,
+            quiet=True,
+            latencies=latencies,
+            form=form,
+            poster=raw,
+            barrier=barrier,
         )
         out.put((latencies, time.process_time() - cpu0))
 
@@ -330,27 +350,42 @@ def bench_concurrent(
     form: str = "json",
     clients: str = "processes",
     poster: str = "httpx",
+    pace: str = "back-to-back",
 ) -> None:
     """`n_clients` external sessions (one participant and client each) posting at once, on
     one login (logging in four times at once would meet the login rate limit). Each client
     is a process of its own (`clients` "processes", as separate rigs would be: no client
     waits for another's interpreter lock to read its answer) or a thread of this one
     ("threads", as figures before the option were measured). Each posts its trials through
-    httpx or, with `poster` "raw", a `RawPoster`. The server's CPU time is counted over the
-    whole run (session set-up included) per trial posted."""
+    httpx or, with `poster` "raw", a `RawPoster`: each its next trial as soon as it has its
+    answer (`pace` "back-to-back": the server is never idle, a load far above a lab's) or
+    all together, once every client has its answer to the last ("together": four rigs
+    finishing a handover at the same moment, the most a lab's trials coincide). The
+    server's CPU time is counted over the whole run (session set-up included) per trial
+    posted."""
     results: list[list[float]] = []
     client_cpu = 0.0
     jar = {c.name: c.value for c in cookies.jar if c.value is not None}
     if clients == "threads":
         results = [[] for _ in range(n_clients)]
+        barrier = threading.Barrier(n_clients) if pace == "together" else None
         cpu0, main0 = _server_cpu(server_pid)
         own0 = time.process_time()
 
         def run(k: int) -> None:
             with _session_client(base_url, jar, poster) as (ck, raw):
-                label, lat = f"conc{k}-{form}", results[k]
+                label, lat = f"conc{k}-{form}-{pace}", results[k]
                 bench_post(
-                    ck, posts, 60.0, label, None, quiet=True, latencies=lat, form=form, poster=raw
+                    ck,
+                    posts,
+                    60.0,
+                    label,
+                    None,
+                    quiet=True,
+                    latencies=lat,
+                    form=form,
+                    poster=raw,
+                    barrier=barrier,
                 )
 
         threads = [threading.Thread(target=run, args=(k,)) for k in range(n_clients)]
@@ -362,10 +397,11 @@ def bench_concurrent(
     else:
         ctx = multiprocessing.get_context("spawn")
         go, out = ctx.Event(), ctx.Queue()
+        barrier = ctx.Barrier(n_clients) if pace == "together" else None
         procs = [
             ctx.Process(
                 target=_client_process,
-                args=(base_url, jar, posts, f"conc{k}-{form}-p", form, go, out, poster),
+                args=(base_url, jar, posts, f"c{k}-{form}-{pace}", form, go, out, poster, barrier),
             )
             for k in range(n_clients)
         ]
@@ -374,8 +410,16 @@ def bench_concurrent(
         time.sleep(3.0)  # let every client import and connect before they start together
         cpu0, main0 = _server_cpu(server_pid)
         go.set()
-        for _ in procs:
-            latencies, cpu = out.get(timeout=600)
+        while len(results) < n_clients:
+            try:
+                latencies, cpu = out.get(timeout=1.0)
+            except queue.Empty:
+                failed = [p.exitcode for p in procs if p.exitcode not in (None, 0)]
+                if failed:  # a client died (its traceback is above): the others would wait
+                    for proc in procs:
+                        proc.terminate()
+                    raise RuntimeError(f"a client failed (exit code {failed[0]})") from None
+                continue
             results.append(latencies)
             client_cpu += cpu
         for proc in procs:
@@ -394,7 +438,7 @@ def bench_concurrent(
         )
     print(
         f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz, client "
-        f"{clients}, {poster}), n={a.size}: "
+        f"{clients}, {poster}, {pace}), n={a.size}: "
         f"p50 {np.percentile(a, 50):.1f} ms, p99 {np.percentile(a, 99):.1f} ms, "
         f"max {a.max():.1f} ms{cpu} ({load()})"
     )
@@ -588,6 +632,13 @@ def main() -> None:
         help="how the concurrent clients post trials (raw: `RawPoster`, the least client CPU)",
     )
     ap.add_argument(
+        "--pace",
+        nargs="+",
+        choices=["back-to-back", "together"],
+        default=["back-to-back"],
+        help="when the concurrent clients post (see bench_concurrent); several run in turn",
+    )
+    ap.add_argument(
         "--body-workers", type=int, default=None, help="the server's (default: its own choice)"
     )
     args = ap.parse_args()
@@ -621,16 +672,18 @@ def main() -> None:
                         c, max(50, args.posts // 8), 1000.0, f"1khz-{form}", proc.pid, form=form
                     )
             if "concurrent" in only:
-                for form in args.forms:
-                    bench_concurrent(
-                        f"http://127.0.0.1:{port}",
-                        args.concurrent_posts,
-                        c.cookies,
-                        proc.pid,
-                        form=form,
-                        clients=args.clients,
-                        poster=args.poster,
-                    )
+                for pace in args.pace:
+                    for form in args.forms:
+                        bench_concurrent(
+                            f"http://127.0.0.1:{port}",
+                            args.concurrent_posts,
+                            c.cookies,
+                            proc.pid,
+                            form=form,
+                            clients=args.clients,
+                            poster=args.poster,
+                            pace=pace,
+                        )
             if done and "rescore" in only:
                 bench_rescore(c, done[0], db, proc.pid)
             if "export" in only:

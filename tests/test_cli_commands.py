@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 
@@ -89,6 +90,26 @@ def test_the_program_starts_the_forkserver_before_a_local_campaign_only(
         monkeypatch.setattr(sys, "argv", ["cohand", *argv])
         assert cli.entry() == 0
     assert events == ["fork", "simulate --subjects 2", "campaign report d"]
+
+
+@pytest.mark.parametrize(("before", "after"), [(None, "disable"), ("egl", "egl")])
+def test_the_campaign_workers_load_no_opengl_unless_asked(
+    monkeypatch: pytest.MonkeyPatch, before: str | None, after: str
+) -> None:
+    from cohand.campaign import forkserver
+
+    if before is None:
+        monkeypatch.delenv("MUJOCO_GL", raising=False)
+    else:
+        monkeypatch.setenv("MUJOCO_GL", before)
+    forkserver.no_opengl()
+    assert os.environ["MUJOCO_GL"] == after
+    code = "import sys, mujoco; print('glfw' in sys.modules)"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    if after == "disable":  # MuJoCo's own switch: its import then skips GLFW
+        assert out.stdout.strip().splitlines()[-1] == "False"
 
 
 def test_the_forkserver_module_imports_only_the_standard_library() -> None:

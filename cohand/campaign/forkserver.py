@@ -42,9 +42,17 @@ def single_thread_blas() -> None:
         os.environ[var] = "1"
 
 
+def no_opengl() -> None:
+    """The campaign's workers never render, so MuJoCo need not load its OpenGL libraries
+    (GLFW) on import: about 0.1 s of the forkserver's imports, which every worker waits for.
+    A ``MUJOCO_GL`` already set is kept. Spawned workers inherit it."""
+    os.environ.setdefault("MUJOCO_GL", "disable")
+
+
 def start_forkserver() -> bool:
     """Start, now, the ``forkserver`` process that a LocalCluster's workers are forked from,
-    importing `FORKSERVER_PRELOAD` (with one BLAS thread, as `single_thread_blas`), so that its
+    importing `FORKSERVER_PRELOAD` (with one BLAS thread, as `single_thread_blas`, and no
+    OpenGL, as `no_opengl`), so that its
     imports run on another core while this process sets the campaign up; otherwise the first
     worker would ask for it only then, and wait for its imports. Starting it again does
     nothing. False (and nothing started) where the platform has no forkserver. See
@@ -55,6 +63,7 @@ def start_forkserver() -> bool:
     from multiprocessing import forkserver
 
     single_thread_blas()
+    no_opengl()
     multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
     forkserver.ensure_running()
     return True

@@ -16,7 +16,6 @@ import msgspec
 import numpy as np
 import pydantic_core
 import pytest
-import simdjson
 from fastapi import HTTPException
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -24,9 +23,16 @@ from hypothesis import strategies as st
 from experiment.signals import TrialSignals
 from server.media import MSGPACK
 from server.routes.external import ParsedTrial, parse_checked, parse_trial_body
+from server.schemas import signals_json
 from server.schemas.signals_json import fast_signals, simd_signals
 from server.schemas.signals_msgpack import fast_signals_msgpack
 from tests.test_server_external import hand_signals
+
+# pysimdjson is a dependency only where it has a wheel (pyproject.toml); without it every body
+# takes the typed decoding, which the tests above cover by themselves
+needs_simdjson = pytest.mark.skipif(
+    signals_json.simdjson is None, reason="pysimdjson is not installed on this Python"
+)
 
 ARRAYS = ("t", "head_pos", "head_quat", "object_pos", "robot_t", "robot_tau", "robot_qd")
 
@@ -331,6 +337,7 @@ def test_joint_name_longer_than_64_characters_is_refused_on_both_paths(extra: st
         assert parse(_with_joint_text('"' + "j" * 64 + '"', extra)).signals is not None
 
 
+@needs_simdjson
 def test_a_body_without_extra_is_read_by_simdjson_and_one_with_extra_is_not() -> None:
     body = _body(600, np.random.default_rng(11))
     raw = _dump(body).encode()
@@ -372,6 +379,7 @@ def test_a_body_without_extra_is_read_by_simdjson_and_one_with_extra_is_not() ->
         ("robot_qd", [[-(2**63) - 1]] * 3),
     ],
 )
+@needs_simdjson
 def test_simdjson_refuses_what_its_structure_checks_name(field: str, value: Any) -> None:
     raw = json.dumps({**hand_signals(), field: value}).encode()
     assert simd_signals(raw) is None
@@ -391,6 +399,7 @@ def test_simdjson_refuses_what_its_structure_checks_name(field: str, value: Any)
         json.dumps({**hand_signals(), "joint_angles": {"elbow[0]": [0.1, 0.2, 0.3]}}).encode(),
     ],
 )
+@needs_simdjson
 def test_simdjson_refuses_duplicates_and_broken_text(raw: bytes) -> None:
     assert simd_signals(raw) is None
     _assert_same(raw)
@@ -398,9 +407,12 @@ def test_simdjson_refuses_duplicates_and_broken_text(raw: bytes) -> None:
 
 def _simd_doubles(numbers: list[str]) -> bytes:
     """simdjson's doubles of JSON numbers (texts), as `simd_signals` copies a series out."""
+    simdjson = signals_json.simdjson
+    assert simdjson is not None
     return bytes(simdjson.Parser().parse(f"[{','.join(numbers)}]".encode()).as_buffer(of_type="d"))
 
 
+@needs_simdjson
 def test_simdjson_reads_integers_to_the_nearest_double_as_python_does() -> None:
     """Integers of up to 64 bits (beyond them simdjson refuses the body, see above) become
     the nearest double, ties to even, as Python's float() (and so numpy) rounds them."""
@@ -418,6 +430,7 @@ def test_simdjson_reads_integers_to_the_nearest_double_as_python_does() -> None:
     assert simd.robot_qd[:2, 0].tobytes() == np.array([0.0, -0.0]).tobytes()
 
 
+@needs_simdjson
 def test_simdjson_reads_random_doubles_to_the_same_bits_as_python() -> None:
     """Random bit patterns (every exponent, subnormals too), spelt shortest, with 17 and with
     13 significant digits: simdjson's doubles equal Python's reading of the text, bit for bit."""
@@ -431,6 +444,7 @@ def test_simdjson_reads_random_doubles_to_the_same_bits_as_python() -> None:
     assert _simd_doubles(edges) == np.array([float(x) for x in edges]).tobytes()
 
 
+@needs_simdjson
 def test_simdjson_path_is_safe_from_many_threads() -> None:
     raws = [_dump(_body(200, np.random.default_rng(k))).encode() for k in range(4)]
     expected = [_bits(s) for s in map(simd_signals, raws) if s is not None]
@@ -448,3 +462,18 @@ def test_simdjson_path_is_safe_from_many_threads() -> None:
     for th in threads:
         th.join()
     assert got == [[e] * 20 for e in expected]
+
+
+def test_without_simdjson_every_body_takes_the_typed_decoding(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    raw = _dump(_body(600, np.random.default_rng(12))).encode()
+    with_simd = fast_signals(raw)
+    monkeypatch.setattr(signals_json, "simdjson", None)
+    assert simd_signals(raw) is None
+    typed = fast_signals(raw)
+    assert typed is not None
+    checked = parse_checked(raw).signals
+    assert checked is not None and _bits(typed) == _bits(checked)
+    if with_simd is not None:
+        assert _bits(with_simd) == _bits(typed)

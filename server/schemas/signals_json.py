@@ -9,8 +9,9 @@ It reads a body one of two ways.
 A body without ``extra`` (a rig's usual trial) is parsed by simdjson (`simd_signals`), whose
 parser checks the whole text and reads every number to the nearest double, as msgspec and
 the checked path do; each series is then copied out as one buffer of doubles, without a
-Python float per number: a 10 s, 60 Hz body (330 KB) is read and checked in about 1.3 ms,
-against about 2.8 ms by the typed decoding below. It is accepted only if:
+Python float per number: a 10 s, 60 Hz body (330 KB) is read and checked in about 1.5 ms,
+against about 3 ms by the typed decoding below (which a body with ``extra`` then takes, after
+the 0.45 ms simdjson spent finding it there). It is accepted only if:
 
 - the body is an object (with no byte-order mark before it, which simdjson would skip and
   the checked path refuses) with exactly the eleven fields of `SignalsBody`, each once, the
@@ -24,8 +25,9 @@ against about 2.8 ms by the typed decoding below. It is accepted only if:
   numbers, but seven ``[``);
 - the arrays then pass `TrialSignals` and the physical bounds (`checked_signals`).
 
-Any other body (one with ``extra``, a big integer, anything simdjson refuses) is decoded as
-follows, and only then, if need be, by the checked path:
+Any other body (one with ``extra``, a big integer, anything simdjson refuses), and every body
+where pysimdjson is not installed (it is a dependency only where it has a wheel), is decoded
+as follows, and only then, if need be, by the checked path:
 
 - msgspec decodes the body against the fields of `SignalsBody` (no others), strictly: every
   number in a series must be a JSON number (a string, boolean or null is a decode error, as
@@ -59,8 +61,12 @@ from typing import Annotated, Any, cast
 import msgspec
 import numpy as np
 import pydantic_core
-import simdjson
 from numpy.typing import NDArray
+
+try:
+    import simdjson
+except ImportError:  # pragma: no cover - installed wherever it has a wheel (pyproject.toml)
+    simdjson = None
 
 from experiment.signals import TrialSignals
 from server.schemas.bounds import MAX_QUAT, check_trial_signals
@@ -133,6 +139,7 @@ def _simd_array(value: Any) -> tuple[NDArray[np.float64], int] | None:
     """A simdjson array of numbers -> ((T,), 1) or of equally long arrays of numbers ->
     ((T, D), T + 1), the second item being the arrays it is made of; else None. The numbers
     come out flattened however deep they lie, so the caller counts the arrays (module doc)."""
+    assert simdjson is not None  # called by simd_signals only
     if not isinstance(value, simdjson.Array):
         return None
     n = len(value)
@@ -153,8 +160,9 @@ def _simd_array(value: Any) -> tuple[NDArray[np.float64], int] | None:
 
 def simd_signals(raw: bytes) -> TrialSignals | None:
     """The checked signals of a plainly well-formed body without ``extra``, read by simdjson;
-    else None (see the module doc)."""
-    if raw.startswith(_BOM):  # simdjson skips it; JSON text has none (RFC 8259 §8.1)
+    else None (see the module doc), and None without simdjson."""
+    # a byte-order mark: simdjson skips it, the checked path refuses it (RFC 8259 §8.1)
+    if simdjson is None or raw.startswith(_BOM):
         return None
     try:
         doc = simdjson.Parser().parse(raw)  # a parser per call: thread-safe, as cheap

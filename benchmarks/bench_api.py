@@ -26,10 +26,11 @@ Every figure is printed with the machine's load averages: on a shared machine co
 server's CPU time per request (its body workers' included) more than wall latency.
 
 Usage: ``python benchmarks/bench_api.py [--posts 400] [--sessions 1000] [--only post rescore]
-[--forms json msgpack] [--http h11] [--body-workers N] [--poster raw]
+[--forms json msgpack] [--http h11] [--loop asyncio] [--body-workers N] [--poster raw]
 [--pace back-to-back together]``; SQLite in a temporary
 directory by default, or ``--database-url postgresql+psycopg://...``. ``--http`` picks
-uvicorn's HTTP parser (default: uvicorn's own choice, httptools when it is installed);
+uvicorn's HTTP parser (default: uvicorn's own choice, httptools when it is installed) and
+``--loop`` its event loop (default: its own choice, uvloop when it is installed);
 ``--body-workers`` the server's body worker processes (default: its own choice,
 `server.settings.default_body_workers`).
 """
@@ -165,12 +166,17 @@ class RawPoster:
 
 
 def start_server(
-    url: str, port: int, http: str | None = None, body_workers: int | None = None
+    url: str,
+    port: int,
+    http: str | None = None,
+    body_workers: int | None = None,
+    loop: str | None = None,
 ) -> subprocess.Popen[bytes]:
     env = {**os.environ, "COHAND_DATABASE_URL": url, "PYTHONPATH": repo_pythonpath(ROOT)}
     if body_workers is not None:
         env["COHAND_BODY_WORKERS"] = str(body_workers)
     cmd = uvicorn_command(port) + ([] if http is None else ["--http", http])
+    cmd += [] if loop is None else ["--loop", loop]
     proc = start_process(cmd, cwd=ROOT, env=env)
     wait_until_up(f"http://127.0.0.1:{port}", proc, timeout_s=120.0)
     return proc
@@ -624,6 +630,7 @@ def main() -> None:
     ap.add_argument("--only", nargs="+", choices=PARTS, default=list(PARTS))
     ap.add_argument("--forms", nargs="+", choices=list(FORMS), default=list(FORMS))
     ap.add_argument("--http", choices=["h11", "httptools"], default=None)
+    ap.add_argument("--loop", choices=["asyncio", "uvloop"], default=None)
     ap.add_argument("--clients", choices=["processes", "threads"], default="processes")
     ap.add_argument(
         "--poster",
@@ -654,7 +661,7 @@ def main() -> None:
     create_user(db, Passwords(), USER, PASSWORD)
     study_id = fill_study(db, args.sessions, args.trials, owner=USER) if "export" in only else 0
     port = free_port()
-    proc = start_server(url, port, args.http, args.body_workers)
+    proc = start_server(url, port, args.http, args.body_workers, args.loop)
     workers = "the default" if args.body_workers is None else args.body_workers
     print(f"server: body workers {workers}")
     try:

@@ -22,8 +22,10 @@
    path's) against the earlier zlib-compressed JSON and the first binary layout
    (`server.db.codec_v1`).
 
-Every figure is printed with the machine's load averages: on a shared machine compare the
-server's CPU time per request (its body workers' included) more than wall latency.
+Every figure is printed with the machine's load averages, and the run between two figures of
+the host's speed (`benchmarks.host_speed`: µs per MuJoCo step, before and after): on a shared
+machine compare the server's CPU time per request (its body workers' included) more than wall
+latency, and figures of runs made at the same host speed.
 
 Usage: ``python benchmarks/bench_api.py [--posts 400] [--sessions 1000] [--only post rescore]
 [--forms json msgpack] [--http h11] [--loop asyncio] [--body-workers N] [--poster raw]
@@ -62,6 +64,7 @@ sys.path.insert(0, str(ROOT))
 
 from sqlalchemy import select  # noqa: E402
 
+from benchmarks.host_speed import host_line  # noqa: E402
 from server.db import codec_v1, migrate, models  # noqa: E402
 from server.db.base import utcnow  # noqa: E402
 from server.db.codec import (  # noqa: E402
@@ -664,6 +667,7 @@ def main() -> None:
     proc = start_server(url, port, args.http, args.body_workers, args.loop)
     workers = "the default" if args.body_workers is None else args.body_workers
     print(f"server: body workers {workers}")
+    print(host_line(), "(before)")
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120) as c:
             c.post(
@@ -695,6 +699,7 @@ def main() -> None:
                 bench_rescore(c, done[0], db, proc.pid)
             if "export" in only:
                 bench_export(c, study_id, args.sessions * args.trials)
+        print(host_line(), "(after)")
     finally:
         stop_process(proc, timeout_s=60.0)
         db.dispose()

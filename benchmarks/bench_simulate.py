@@ -17,7 +17,8 @@ Run: ``.venv/bin/python benchmarks/bench_simulate.py [--workers 2] [--persons 12
    the robot's Python around it, the person's plan and observation, scoring (Eqs. 2-13), and
    the rest (policy, rows); physics steps and how many robot runs reused a whole trace.
 6. With --cli: the wall time and the CPU seconds (the command's whole process tree, sampled
-   from /proc) of ``cohand simulate --subjects P --trials T`` itself.
+   from /proc) of ``cohand simulate --subjects P --trials T`` itself, between two figures of
+   the host's speed (`benchmarks.host_speed`: µs per MuJoCo step, before and after).
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.host_speed import host_line
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -252,6 +255,7 @@ def cli(persons: int, trials: int, workers: int) -> None:
     (the workers are not the command's reaped children, so rusage would miss them), each
     process's last sample counted."""
     with tempfile.TemporaryDirectory() as tmp:
+        before = host_line()
         load = _load()
         seen: dict[int, float] = {}
         t0 = time.perf_counter()
@@ -273,6 +277,7 @@ def cli(persons: int, trials: int, workers: int) -> None:
         f"{sum(seen.values()):.1f} CPU s in {len(seen)} processes (command, forkserver, "
         f"workers) {load} -> {_load()}"
     )
+    print(f"{before} (before), {host_line().removeprefix('host: ')} (after)")
 
 
 def main() -> None:

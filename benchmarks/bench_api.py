@@ -316,6 +316,30 @@ def _session_client(
             raw.close()
 
 
+def _client_posts(
+    ck: httpx.Client,
+    raw: RawPoster | None,
+    posts: int,
+    label: str,
+    form: str,
+    latencies: list[float],
+    barrier: Any,
+) -> None:
+    """One concurrent client's trials (60 Hz bodies), their latencies appended to `latencies`."""
+    bench_post(
+        ck,
+        posts,
+        60.0,
+        label,
+        None,
+        quiet=True,
+        latencies=latencies,
+        form=form,
+        poster=raw,
+        barrier=barrier,
+    )
+
+
 def _client_process(
     base_url: str,
     cookies: dict[str, str],
@@ -335,18 +359,7 @@ def _client_process(
     with _session_client(base_url, cookies, poster) as (ck, raw):
         go.wait()
         cpu0 = time.process_time()
-        bench_post(
-            ck,
-            posts,
-            60.0,
-            label,
-            None,
-            quiet=True,
-            latencies=latencies,
-            form=form,
-            poster=raw,
-            barrier=barrier,
-        )
+        _client_posts(ck, raw, posts, label, form, latencies, barrier)
         out.put((latencies, time.process_time() - cpu0))
 
 
@@ -383,19 +396,7 @@ def bench_concurrent(
 
         def run(k: int) -> None:
             with _session_client(base_url, jar, poster) as (ck, raw):
-                label, lat = f"conc{k}-{form}-{pace}", results[k]
-                bench_post(
-                    ck,
-                    posts,
-                    60.0,
-                    label,
-                    None,
-                    quiet=True,
-                    latencies=lat,
-                    form=form,
-                    poster=raw,
-                    barrier=barrier,
-                )
+                _client_posts(ck, raw, posts, f"conc{k}-{form}-{pace}", form, results[k], barrier)
 
         threads = [threading.Thread(target=run, args=(k,)) for k in range(n_clients)]
         for th in threads:

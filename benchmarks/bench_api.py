@@ -262,15 +262,13 @@ def bench_post(
             path = f"/api/sessions/{s['id']}/trials/{n}"
             if barrier is not None:
                 barrier.wait()
+            t0 = time.perf_counter()
             if poster is None:
-                t0 = time.perf_counter()
                 r = c.post(path, content=body, headers=headers)
-                dt = time.perf_counter() - t0
                 status, answer = r.status_code, r.content
             else:
-                t0 = time.perf_counter()
                 status, answer = poster.post(path, body, headers["content-type"])
-                dt = time.perf_counter() - t0
+            dt = time.perf_counter() - t0
             if status != 200:
                 raise RuntimeError(answer.decode(errors="replace"))
             done += 1

@@ -10,8 +10,19 @@ read a figure beside the step time measured before and after it. Not a test.
 
 from __future__ import annotations
 
+import functools
 import statistics
 import time
+from typing import Any
+
+
+@functools.cache
+def _held_model() -> Any:
+    """The robot model holding the mug, built once per process (the probe runs twice a run)."""
+    from experiment.sim.robot_backend import SimRobotBackend
+    from experiment.sim.scene_config import SceneConfig
+
+    return SimRobotBackend(SceneConfig()).model_held
 
 
 def mujoco_step_us(steps: int = 20_000, repeats: int = 3) -> float:
@@ -20,10 +31,7 @@ def mujoco_step_us(steps: int = 20_000, repeats: int = 3) -> float:
     import numpy as np
     from mujoco import rollout
 
-    from experiment.sim.robot_backend import SimRobotBackend
-    from experiment.sim.scene_config import SceneConfig
-
-    model = SimRobotBackend(SceneConfig()).model_held
+    model = _held_model()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     kind = mujoco.mjtState.mjSTATE_FULLPHYSICS

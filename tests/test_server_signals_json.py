@@ -29,7 +29,7 @@ from server.schemas.signals_msgpack import fast_signals_msgpack
 from tests.test_server_external import hand_signals
 
 # pysimdjson is a dependency only where it has a wheel (pyproject.toml); without it every body
-# takes the typed decoding, which the tests above cover by themselves
+# takes the typed decoding, which the unmarked tests of this file cover by themselves
 needs_simdjson = pytest.mark.skipif(
     signals_json.simdjson is None, reason="pysimdjson is not installed on this Python"
 )

@@ -52,9 +52,9 @@ def no_opengl() -> None:
 def start_forkserver() -> bool:
     """Start, now, the ``forkserver`` process that a LocalCluster's workers are forked from,
     importing `FORKSERVER_PRELOAD` (with one BLAS thread, as `single_thread_blas`, and no
-    OpenGL, as `no_opengl`), so that its
-    imports run on another core while this process sets the campaign up; otherwise the first
-    worker would ask for it only then, and wait for its imports. Starting it again does
+    OpenGL, as `no_opengl`), so that its imports run on another core while this process sets
+    the campaign up; otherwise the first worker would ask for it only then, and wait for its
+    imports. Starting it again does
     nothing. False (and nothing started) where the platform has no forkserver. See
     https://docs.python.org/3/library/multiprocessing.html#multiprocessing.set_forkserver_preload.
     """

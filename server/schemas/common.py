@@ -18,6 +18,13 @@ Id = Annotated[int, Field(ge=1, le=MAX_ID, strict=True)]
 
 NUL = "\x00"
 
+# The fields of a raw-signals trial body (`server.schemas.external.SignalsBody`), for the
+# decoders that read it without the model (`signals_json`, `msgpack_series`).
+SERIES_1D = frozenset({"t", "robot_t"})  # (T,), at least 2 samples
+SERIES_2D = frozenset({"head_pos", "head_quat", "object_pos", "robot_tau", "robot_qd"})  # (T, D)
+SIGNAL_TIMES = frozenset({"t_robot_start", "t_human_start", "duration"})  # s
+SIGNAL_FIELDS = SERIES_1D | SERIES_2D | SIGNAL_TIMES | {"joint_angles"}
+
 
 def find_nul(value: Any, path: tuple[str | int, ...] = ()) -> tuple[str | int, ...] | None:
     """The path of the first text (a string, or an object's key) in a JSON value holding a

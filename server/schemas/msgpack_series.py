@@ -22,13 +22,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from server.schemas.common import NUL
+from server.schemas.common import NUL, SERIES_1D, SERIES_2D, SIGNAL_FIELDS, SIGNAL_TIMES
 
 _FLOAT64 = 0xCB
-_SERIES_1D = frozenset({"t", "robot_t"})  # (T,), at least 2 samples (as SignalsBody)
-_SERIES_2D = frozenset({"head_pos", "head_quat", "object_pos", "robot_tau", "robot_qd"})
-_SCALARS = frozenset({"t_robot_start", "t_human_start", "duration"})
-_FIELDS = _SERIES_1D | _SERIES_2D | _SCALARS | {"joint_angles"}
 
 
 class _NotPlainError(Exception):
@@ -150,15 +146,15 @@ def read_body(raw: bytes) -> dict[str, Any] | None:
             key = reader.text()
             if key in data:
                 raise _NotPlainError
-            if key in _SERIES_1D:
+            if key in SERIES_1D:
                 value: Any = reader.series()
                 if value.ndim != 1 or value.shape[0] < 2:
                     raise _NotPlainError
-            elif key in _SERIES_2D:
+            elif key in SERIES_2D:
                 value = reader.series()
                 if value.ndim != 2:
                     raise _NotPlainError
-            elif key in _SCALARS:
+            elif key in SIGNAL_TIMES:
                 value = reader.number()
             elif key == "joint_angles":
                 value = _joints(reader)
@@ -167,6 +163,6 @@ def read_body(raw: bytes) -> dict[str, Any] | None:
             data[key] = value
     except _NotPlainError:
         return None
-    if reader.pos != len(raw) or data.keys() != _FIELDS:
+    if reader.pos != len(raw) or data.keys() != SIGNAL_FIELDS:
         return None
     return data

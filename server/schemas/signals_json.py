@@ -70,6 +70,7 @@ except ImportError:  # pragma: no cover - installed wherever it has a wheel (pyp
 
 from experiment.signals import TrialSignals
 from server.schemas.bounds import MAX_QUAT, check_trial_signals
+from server.schemas.common import SERIES_1D, SERIES_2D, SIGNAL_FIELDS, SIGNAL_TIMES
 
 # The checked path validates a body carrying these with the strict schema first.
 _TO_CHECKED_PATH = (b"true", b"false", b"\\u0000")
@@ -125,10 +126,6 @@ def _series(values: list[Any]) -> NDArray[np.float64] | None:
     return _rows(values) if kinds == {list} else None
 
 
-_SERIES = ("t", "robot_t")  # (T,), at least two samples (as SignalsBody)
-_ROW_SERIES = ("head_pos", "head_quat", "object_pos", "robot_tau", "robot_qd")  # (T, D)
-_TIMES = ("t_robot_start", "t_human_start", "duration")
-_FIELDS = frozenset((*_SERIES, *_ROW_SERIES, *_TIMES, "joint_angles"))
 # What simdjson raises for text it refuses or a value of another type than asked for.
 _SIMD_ERRORS = (ValueError, TypeError, RuntimeError, KeyError, IndexError)
 _OPEN_BRACKET = ord("[")
@@ -166,22 +163,22 @@ def simd_signals(raw: bytes) -> TrialSignals | None:
         return None
     try:
         doc = simdjson.Parser().parse(raw)  # a parser per call: thread-safe, as cheap
-        if not isinstance(doc, simdjson.Object) or len(doc) != len(_FIELDS):
+        if not isinstance(doc, simdjson.Object) or len(doc) != len(SIGNAL_FIELDS):
             return None
-        if set(doc.keys()) != _FIELDS:  # with the length: each field once, no other
+        if set(doc.keys()) != SIGNAL_FIELDS:  # with the length: each field once, no other
             return None
         data: dict[str, Any] = {}
-        for name in _TIMES:
+        for name in SIGNAL_TIMES:
             value = doc[name]
             if type(value) is not float and type(value) is not int:
                 return None
             data[name] = value
         arrays = 0  # the arrays the body's series are made of
-        for name in (*_SERIES, *_ROW_SERIES):
+        for name in SERIES_1D | SERIES_2D:
             read = _simd_array(doc[name])
-            if read is None or read[0].ndim != (1 if name in _SERIES else 2):
+            if read is None or read[0].ndim != (1 if name in SERIES_1D else 2):
                 return None
-            if name in _SERIES and read[0].size < 2:
+            if name in SERIES_1D and read[0].size < 2:
                 return None
             data[name], arrays = read[0], arrays + read[1]
         joint_values = doc["joint_angles"]
@@ -238,12 +235,12 @@ def struct_signals(body: SignalsStruct, extra: Any = _NO_EXTRA) -> TrialSignals 
         "duration": body.duration,
     }
     # list[float] fields hold floats only (the decoder saw to it): no per-element look
-    for name in ("t", "robot_t"):
+    for name in SERIES_1D:
         values = getattr(body, name)
         if not values:
             return None
         data[name] = np.fromiter(values, np.float64, len(values))
-    for name in ("head_pos", "head_quat", "object_pos", "robot_tau", "robot_qd"):
+    for name in SERIES_2D:
         rows = _rows(getattr(body, name))
         if rows is None:
             return None

@@ -371,7 +371,7 @@ def bench_concurrent(
     clients: str = "processes",
     poster: str = "httpx",
     pace: str = "back-to-back",
-) -> None:
+) -> dict[str, float]:
     """`n_clients` external sessions (one participant and client each) posting at once, on
     one login (logging in four times at once would meet the login rate limit). Each client
     is a process of its own (`clients` "processes", as separate rigs would be: no client
@@ -382,7 +382,8 @@ def bench_concurrent(
     all together, once every client has its answer to the last ("together": four rigs
     finishing a handover at the same moment, the most a lab's trials coincide). The
     server's CPU time is counted over the whole run (session set-up included) per trial
-    posted."""
+    posted. Returns the figures it prints: p50_ms, p99_ms, max_ms and, with `server_pid`,
+    server_cpu_ms (per request)."""
     results: list[list[float]] = []
     client_cpu = 0.0
     jar = {c.name: c.value for c in cookies.jar if c.value is not None}
@@ -433,6 +434,11 @@ def bench_concurrent(
         for proc in procs:
             proc.join()
     a = np.asarray([x for r in results for x in r])
+    figures = {
+        "p50_ms": float(np.percentile(a, 50)),
+        "p99_ms": float(np.percentile(a, 99)),
+        "max_ms": float(a.max()),
+    }
     cpu = ""
     if server_pid is not None:
         n_posts = n_clients * (posts + 10)
@@ -440,6 +446,7 @@ def bench_concurrent(
         per_post = (cpu1 - cpu0) / n_posts * 1e3
         main = (main1 - main0) / n_posts * 1e3
         client = client_cpu / n_posts * 1e3
+        figures["server_cpu_ms"] = per_post
         cpu = (
             f"; server CPU {per_post:.1f} ms ({main:.1f} ms of it in its main process), the "
             f"clients' {client:.1f} ms per request"
@@ -447,9 +454,10 @@ def bench_concurrent(
     print(
         f"POST trial ({form}), {n_clients} external sessions posting at once (60 Hz, client "
         f"{clients}, {poster}, {pace}), n={a.size}: "
-        f"p50 {np.percentile(a, 50):.1f} ms, p99 {np.percentile(a, 99):.1f} ms, "
-        f"max {a.max():.1f} ms{cpu} ({load()})"
+        f"p50 {figures['p50_ms']:.1f} ms, p99 {figures['p99_ms']:.1f} ms, "
+        f"max {figures['max_ms']:.1f} ms{cpu} ({load()})"
     )
+    return figures
 
 
 def bench_rescore(c: httpx.Client, session_id: int, db: Database, server_pid: int) -> None:

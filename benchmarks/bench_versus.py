@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -54,13 +55,26 @@ from tests.support import (  # noqa: E402
 PARTS = ("simulate", "concurrent")
 
 
+def resolve(rev: str) -> str | None:
+    """The commit `rev` names in this repository, or None."""
+    out = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+        capture_output=True,
+        text=True,
+    )
+    if out.returncode != 0:
+        return None
+    return out.stdout.strip() or None
+
+
 @contextmanager
-def worktree(rev: str) -> Iterator[Path]:
-    """`rev` checked out (detached) in a temporary git worktree of this repository."""
+def worktree(commit: str) -> Iterator[Path]:
+    """`commit` checked out (detached) in a temporary git worktree of this repository, removed
+    afterwards (after a killed run, ``git worktree prune`` forgets it)."""
     parent = Path(tempfile.mkdtemp(prefix="cohand-versus-"))
     tree = parent / "tree"
     subprocess.run(
-        ["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet", str(tree), rev],
+        ["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet", str(tree), commit],
         check=True,
     )
     try:
@@ -69,7 +83,7 @@ def worktree(rev: str) -> Iterator[Path]:
         subprocess.run(
             ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=False
         )
-        subprocess.run(["rm", "-rf", str(parent)], check=False)
+        shutil.rmtree(parent, ignore_errors=True)
 
 
 def _env(tree: Path, **extra: str) -> dict[str, str]:
@@ -161,7 +175,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.runs < 1:
         ap.error("--runs: must be at least 1")
-    with worktree(args.rev) as other:
+    commit = resolve(args.rev)
+    if commit is None:
+        ap.error(f"--rev: {args.rev!r} names no commit of this repository")
+    with worktree(commit) as other:
         trees = {args.rev: other, "this checkout": ROOT}
         if "simulate" in args.only:
             compare(

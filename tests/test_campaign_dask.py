@@ -253,9 +253,7 @@ def test_report_of_a_dask_run(runs: tuple[Path, Path, Path]) -> None:
 
 def test_ctrl_c_stops_cleanly_and_keeps_what_finished(scheduler: str, tmp_path: Path) -> None:
     spec = tmp_path / "spec.toml"
-    # 60 tasks, far more than can finish between the first stored result and the interrupt
-    # (with 12, one run on a loaded machine had finished them all before the interrupt came).
-    spec.write_text(SPEC.format(seeds=", ".join(str(seed) for seed in range(7, 22))))
+    spec.write_text(SPEC.format(seeds="7, 8, 9"))  # 12 tasks
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "cohand", "campaign", "run", str(spec), "--out", str(out)]
     proc = subprocess.Popen(
@@ -281,7 +279,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_finished(scheduler: str, tmp_path: 
     assert proc.returncode == 130, err
     assert "interrupted:" in err and "run the same command again to resume" in err
     done = list((out / "persons").rglob("*.parquet"))
-    assert 1 <= len(done) < 60
+    assert 1 <= len(done) < 12
     assert not [p for p in out.rglob(".tmp-*")]
     for path in done:
         pq.read_metadata(path)

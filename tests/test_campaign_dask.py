@@ -256,14 +256,21 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_finished(scheduler: str, tmp_path: 
     spec.write_text(SPEC.format(seeds="7, 8, 9"))  # 12 tasks
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "cohand", "campaign", "run", str(spec), "--out", str(out)]
-    proc = subprocess.Popen(
-        [*cmd, "--scheduler", scheduler],
-        env=_env(),
-        cwd=str(ROOT),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    # Ctrl-C as from a terminal: a test run started in the background (``nohup ... &``) ignores
+    # SIGINT, and a child would inherit that (Python keeps an inherited SIG_IGN). A handled
+    # signal is reset to its default across exec, so the child starts with SIGINT live.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            [*cmd, "--scheduler", scheduler],
+            env=_env(),
+            cwd=str(ROOT),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
     try:
         deadline = time.monotonic() + 240
         while time.monotonic() < deadline and proc.poll() is None:

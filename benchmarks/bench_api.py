@@ -174,13 +174,16 @@ def start_server(
     http: str | None = None,
     body_workers: int | None = None,
     loop: str | None = None,
+    root: Path = ROOT,
 ) -> subprocess.Popen[bytes]:
-    env = {**os.environ, "COHAND_DATABASE_URL": url, "PYTHONPATH": repo_pythonpath(ROOT)}
+    """cohand's server of the tree `root` (this checkout by default) on loopback `port`,
+    serving the database `url`, once it answers."""
+    env = {**os.environ, "COHAND_DATABASE_URL": url, "PYTHONPATH": repo_pythonpath(root)}
     if body_workers is not None:
         env["COHAND_BODY_WORKERS"] = str(body_workers)
     cmd = uvicorn_command(port) + ([] if http is None else ["--http", http])
     cmd += [] if loop is None else ["--loop", loop]
-    proc = start_process(cmd, cwd=ROOT, env=env)
+    proc = start_process(cmd, cwd=root, env=env)
     wait_until_up(f"http://127.0.0.1:{port}", proc, timeout_s=120.0)
     return proc
 

@@ -44,13 +44,7 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks import bench_api  # noqa: E402
 from benchmarks.host_speed import mujoco_step_us  # noqa: E402
-from tests.support import (  # noqa: E402
-    free_port,
-    start_process,
-    stop_process,
-    uvicorn_command,
-    wait_until_up,
-)
+from tests.support import free_port, repo_pythonpath, stop_process  # noqa: E402
 
 PARTS = ("simulate", "concurrent")
 
@@ -86,8 +80,8 @@ def worktree(commit: str) -> Iterator[Path]:
         shutil.rmtree(parent, ignore_errors=True)
 
 
-def _env(tree: Path, **extra: str) -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": str(tree), **extra}
+def _env(tree: Path) -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": repo_pythonpath(tree)}
 
 
 def simulate_wall(tree: Path, subjects: int, trials: int) -> dict[str, float]:
@@ -117,18 +111,16 @@ def concurrent_figures(tree: Path, posts: int, form: str) -> dict[str, float]:
     """`bench_api.bench_concurrent` against a server of `tree` on a fresh database."""
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{tmp}/bench.db"
-        env = _env(tree, COHAND_DATABASE_URL=url)
         subprocess.run(
             [sys.executable, "-c", _SETUP, url, bench_api.USER, bench_api.PASSWORD],
             cwd=tree,
-            env=env,
+            env=_env(tree),
             check=True,
         )
         port = free_port()
-        proc = start_process(uvicorn_command(port), cwd=tree, env=env)
+        proc = bench_api.start_server(url, port, root=tree)
         try:
             base = f"http://127.0.0.1:{port}"
-            wait_until_up(base, proc, timeout_s=120.0)
             with httpx.Client(base_url=base, timeout=120) as c:
                 c.post(
                     "/api/auth/login",
